@@ -1,0 +1,416 @@
+"""The GR(1) intermediate representation (DESIGN.md §3; Definition 1 of the paper).
+
+A `Spec` holds finite-domain variables, each owned by the environment (inputs X) or the system
+(outputs Y), and six tuples of formulas: env init, env safety, env liveness, sys init, sys safety,
+sys liveness. Safety formulas are the bodies of `[]` (they may use `Next` once deep); liveness
+formulas are the bodies of `[]<>`. Every formula carries `Provenance`, which never affects equality.
+
+Expressions are frozen, slotted dataclasses; `And`/`Or` are n-ary so generated specs stay shallow.
+
+>>> v = Variable("nao1.region", ENV, ("bedroom", "hall"))
+>>> e = Implies(Eq("nao1.region", "hall"), Next(Eq("nao1.region", "hall")))
+>>> sorted(free_vars(e)), next_depth(e)
+(['nao1.region'], 1)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Iterable, Iterator, Mapping
+
+from .diagnostics import Span
+
+ENV = "env"
+SYS = "sys"
+
+
+# ---------------------------------------------------------------------------------------- variables
+
+@dataclass(frozen=True, slots=True)
+class Variable:
+    """A finite-domain variable: Boolean when `domain` is None, else an enumeration of names."""
+
+    name: str
+    owner: str
+    domain: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        assert self.owner in (ENV, SYS), self.owner
+        assert self.domain is None or len(self.domain) >= 1, self.name
+        assert self.domain is None or len(set(self.domain)) == len(self.domain), self.domain
+
+    @property
+    def is_bool(self) -> bool:
+        return self.domain is None
+
+    @property
+    def bits(self) -> int:
+        """Number of Boolean bits in the binary encoding."""
+        if self.domain is None:
+            return 1
+        return max(1, math.ceil(math.log2(len(self.domain))))
+
+    def index(self, value: str) -> int:
+        assert self.domain is not None and value in self.domain, (self.name, value)
+        return self.domain.index(value)
+
+
+# -------------------------------------------------------------------------------------- expressions
+
+class Expr:
+    """Base of all IR expressions."""
+
+    __slots__ = ()
+
+    def children(self) -> tuple[Expr, ...]:
+        return ()
+
+
+@dataclass(frozen=True, slots=True)
+class Const(Expr):
+    value: bool
+
+
+TRUE = Const(True)
+FALSE = Const(False)
+
+
+@dataclass(frozen=True, slots=True)
+class Var(Expr):
+    """A Boolean variable."""
+
+    name: str
+
+
+@dataclass(frozen=True, slots=True)
+class Eq(Expr):
+    """An enumerated variable equals one of its values."""
+
+    name: str
+    value: str
+
+
+@dataclass(frozen=True, slots=True)
+class Not(Expr):
+    arg: Expr
+
+    def children(self) -> tuple[Expr, ...]:
+        return (self.arg,)
+
+
+@dataclass(frozen=True, slots=True)
+class And(Expr):
+    args: tuple[Expr, ...]
+
+    def children(self) -> tuple[Expr, ...]:
+        return self.args
+
+
+@dataclass(frozen=True, slots=True)
+class Or(Expr):
+    args: tuple[Expr, ...]
+
+    def children(self) -> tuple[Expr, ...]:
+        return self.args
+
+
+@dataclass(frozen=True, slots=True)
+class Implies(Expr):
+    lhs: Expr
+    rhs: Expr
+
+    def children(self) -> tuple[Expr, ...]:
+        return (self.lhs, self.rhs)
+
+
+@dataclass(frozen=True, slots=True)
+class Iff(Expr):
+    lhs: Expr
+    rhs: Expr
+
+    def children(self) -> tuple[Expr, ...]:
+        return (self.lhs, self.rhs)
+
+
+@dataclass(frozen=True, slots=True)
+class Next(Expr):
+    arg: Expr
+
+    def children(self) -> tuple[Expr, ...]:
+        return (self.arg,)
+
+
+def conj(args: Iterable[Expr]) -> Expr:
+    """n-ary conjunction, flattened, with the neutral element dropped."""
+    flat: list[Expr] = []
+    for a in args:
+        if isinstance(a, And):
+            flat.extend(a.args)
+        elif a == TRUE:
+            continue
+        elif a == FALSE:
+            return FALSE
+        else:
+            flat.append(a)
+    if not flat:
+        return TRUE
+    return flat[0] if len(flat) == 1 else And(tuple(flat))
+
+
+def disj(args: Iterable[Expr]) -> Expr:
+    """n-ary disjunction, flattened, with the neutral element dropped."""
+    flat: list[Expr] = []
+    for a in args:
+        if isinstance(a, Or):
+            flat.extend(a.args)
+        elif a == FALSE:
+            continue
+        elif a == TRUE:
+            return TRUE
+        else:
+            flat.append(a)
+    if not flat:
+        return FALSE
+    return flat[0] if len(flat) == 1 else Or(tuple(flat))
+
+
+def neg(e: Expr) -> Expr:
+    if isinstance(e, Not):
+        return e.arg
+    if isinstance(e, Const):
+        return Const(not e.value)
+    return Not(e)
+
+
+def nxt(e: Expr) -> Expr:
+    return e if isinstance(e, Const) else Next(e)
+
+
+def walk(e: Expr) -> Iterator[Expr]:
+    """Pre-order traversal (iterative: generated formulas can be wide)."""
+    stack = [e]
+    while stack:
+        node = stack.pop()
+        yield node
+        stack.extend(reversed(node.children()))
+
+
+def free_vars(e: Expr) -> set[str]:
+    return {n.name for n in walk(e) if isinstance(n, (Var, Eq))}
+
+
+def next_depth(e: Expr) -> int:
+    """Largest nesting depth of `Next`."""
+    if isinstance(e, Next):
+        return 1 + next_depth(e.arg)
+    return max((next_depth(c) for c in e.children()), default=0)
+
+
+def occurrences(e: Expr) -> set[tuple[str, bool]]:
+    """(variable, under-next) pairs of all variable occurrences (for formulas of next-depth <= 1)."""
+    found: set[tuple[str, bool]] = set()
+    stack: list[tuple[Expr, bool]] = [(e, False)]
+    while stack:
+        node, primed = stack.pop()
+        if isinstance(node, (Var, Eq)):
+            found.add((node.name, primed))
+        elif isinstance(node, Next):
+            stack.append((node.arg, True))
+        else:
+            stack.extend((c, primed) for c in node.children())
+    return found
+
+
+def evaluate(e: Expr, current: Mapping[str, object], following: Mapping[str, object] | None = None) -> bool:
+    """Truth value under a valuation (Boolean vars map to bool, enums to a value name)."""
+    if isinstance(e, Const):
+        return e.value
+    if isinstance(e, Var):
+        return bool(current[e.name])
+    if isinstance(e, Eq):
+        return current[e.name] == e.value
+    if isinstance(e, Next):
+        assert following is not None, "Next needs the following state"
+        return evaluate(e.arg, following, None)
+    if isinstance(e, Not):
+        return not evaluate(e.arg, current, following)
+    if isinstance(e, And):
+        return all(evaluate(a, current, following) for a in e.args)
+    if isinstance(e, Or):
+        return any(evaluate(a, current, following) for a in e.args)
+    if isinstance(e, Implies):
+        return (not evaluate(e.lhs, current, following)) or evaluate(e.rhs, current, following)
+    if isinstance(e, Iff):
+        return evaluate(e.lhs, current, following) == evaluate(e.rhs, current, following)
+    raise AssertionError(f"unknown expression node {e!r}")
+
+
+# ------------------------------------------------------------------------------------ formulas, spec
+
+@dataclass(frozen=True, slots=True)
+class Provenance:
+    """Where a formula came from: a source span (if any), the pass that made it, and a short note."""
+
+    span: Span | None = None
+    origin: str = "source"
+    note: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Formula:
+    expr: Expr
+    provenance: Provenance = field(default_factory=Provenance, compare=False, hash=False)
+
+
+SECTIONS = ("env_init", "env_safety", "env_liveness", "sys_init", "sys_safety", "sys_liveness")
+
+SECTION_TITLES = {
+    "env_init": "env init",
+    "env_safety": "env safety",
+    "env_liveness": "env liveness",
+    "sys_init": "sys init",
+    "sys_safety": "sys safety",
+    "sys_liveness": "sys liveness",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class RobotMotion:
+    """The motion variables of one robot: completion (env) and activation (sys) enumerations."""
+
+    name: str
+    region: str
+    target: str
+
+
+@dataclass(frozen=True, slots=True)
+class ActionPair:
+    """An action's activation (sys) and completion (env) Booleans."""
+
+    name: str
+    activation: str
+    completion: str
+
+
+@dataclass(frozen=True, slots=True)
+class Motion:
+    """What the motion passes need beyond formulas: robots, actions and region adjacency.
+
+    `adjacency` maps each region to the sorted regions reachable in one step, itself included
+    (Adj(α) ∋ α, DESIGN.md §5).
+    """
+
+    robots: tuple[RobotMotion, ...] = ()
+    actions: tuple[ActionPair, ...] = ()
+    regions: tuple[str, ...] = ()
+    adjacency: tuple[tuple[str, tuple[str, ...]], ...] = ()
+
+    def adj(self, region: str) -> tuple[str, ...]:
+        return dict(self.adjacency)[region]
+
+
+@dataclass(frozen=True, slots=True)
+class Spec:
+    """A GR(1) specification (Definition 1) over finite-domain variables."""
+
+    name: str
+    variables: tuple[Variable, ...]
+    env_init: tuple[Formula, ...] = ()
+    env_safety: tuple[Formula, ...] = ()
+    env_liveness: tuple[Formula, ...] = ()
+    sys_init: tuple[Formula, ...] = ()
+    sys_safety: tuple[Formula, ...] = ()
+    sys_liveness: tuple[Formula, ...] = ()
+    motion: Motion = field(default_factory=Motion)
+    passes: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        names = [v.name for v in self.variables]
+        assert len(names) == len(set(names)), f"duplicate variables in {names}"
+
+    def var(self, name: str) -> Variable:
+        for v in self.variables:
+            if v.name == name:
+                return v
+        raise KeyError(name)
+
+    @property
+    def inputs(self) -> tuple[Variable, ...]:
+        return tuple(v for v in self.variables if v.owner == ENV)
+
+    @property
+    def outputs(self) -> tuple[Variable, ...]:
+        return tuple(v for v in self.variables if v.owner == SYS)
+
+    def section(self, name: str) -> tuple[Formula, ...]:
+        assert name in SECTIONS, name
+        return getattr(self, name)
+
+    def sections(self) -> Iterator[tuple[str, tuple[Formula, ...]]]:
+        for name in SECTIONS:
+            yield name, getattr(self, name)
+
+    def with_added(self, **added: Iterable[Formula]) -> Spec:
+        """A copy with formulas appended to the named sections."""
+        changes = {}
+        for name, formulas in added.items():
+            assert name in SECTIONS, name
+            changes[name] = getattr(self, name) + tuple(formulas)
+        return replace(self, **changes)
+
+    def with_variables(self, extra: Iterable[Variable]) -> Spec:
+        return replace(self, variables=self.variables + tuple(extra))
+
+    def formula_count(self) -> dict[str, int]:
+        return {name: len(fs) for name, fs in self.sections()}
+
+    def bit_count(self, owner: str) -> int:
+        return sum(v.bits for v in self.variables if v.owner == owner)
+
+
+# ------------------------------------------------------------------------------------- validation
+
+def section_problems(spec: Spec, section: str, expr: Expr) -> list[str]:
+    """Why `expr` cannot stand in `section` of a GR(1) spec (empty when it can).
+
+    Rules follow slugs: init formulas have no `Next`; env init is over inputs only; safety and
+    liveness use `Next` at most once deep; env safety does not constrain next outputs.
+    """
+    problems: list[str] = []
+    owners = {v.name: v.owner for v in spec.variables}
+    for node in walk(expr):
+        if isinstance(node, (Var, Eq)):
+            if node.name not in owners:
+                problems.append(f"unknown variable `{node.name}`")
+                continue
+            v = spec.var(node.name)
+            if isinstance(node, Var) and not v.is_bool:
+                problems.append(f"`{node.name}` is an enumeration, not a Boolean")
+            if isinstance(node, Eq) and (v.is_bool or node.value not in v.domain):
+                problems.append(f"`{node.value}` is not a value of `{node.name}`")
+    depth = next_depth(expr)
+    if section.endswith("init") and depth:
+        problems.append("initial conditions cannot use `next`")
+    elif depth > 1:
+        problems.append("`next` may be nested at most once")
+    occ = occurrences(expr) if depth <= 1 else set()
+    if section == "env_init":
+        for name, _ in occ:
+            if owners.get(name) == SYS:
+                problems.append(f"environment initial condition mentions system variable `{name}`")
+    if section == "env_safety":
+        for name, primed in occ:
+            if primed and owners.get(name) == SYS:
+                problems.append(f"environment safety mentions the next value of system variable `{name}`")
+    return sorted(set(problems))
+
+
+def validate(spec: Spec) -> list[tuple[str, Formula, str]]:
+    """All (section, formula, problem) triples of a spec; empty for a well-formed GR(1) spec."""
+    found = []
+    for section, formulas in spec.sections():
+        for f in formulas:
+            for problem in section_problems(spec, section, f.expr):
+                found.append((section, f, problem))
+    return found

@@ -1,0 +1,1 @@
+"""The online half of rmc: geometry, executor and local planner. Never imports rmc.compiler."""

@@ -1,0 +1,53 @@
+"""Shared test fixtures: golden files (`--update-goldens`), repository paths, `../shared` access."""
+
+from __future__ import annotations
+
+import difflib
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+EXAMPLES = REPO / "examples"
+GOLDEN = Path(__file__).resolve().parent / "golden"
+SHARED = Path(os.environ.get("RMC_SHARED", REPO.parent / "shared"))
+
+
+def pytest_addoption(parser):
+    parser.addoption("--update-goldens", action="store_true", default=False,
+                     help="rewrite golden files from the current output instead of comparing")
+
+
+class Golden:
+    """Compares text with a file under tests/golden/, or rewrites it with --update-goldens."""
+
+    def __init__(self, update: bool):
+        self.update = update
+
+    def check(self, relpath: str | Path, actual: str) -> None:
+        path = GOLDEN / relpath
+        if self.update:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(actual, encoding="utf-8")
+            return
+        if not path.exists():
+            pytest.fail(f"golden file {path.relative_to(REPO)} is missing; run pytest --update-goldens")
+        expected = path.read_text(encoding="utf-8")
+        if expected != actual:
+            diff = "".join(difflib.unified_diff(expected.splitlines(True), actual.splitlines(True),
+                                                f"golden/{relpath}", "actual"))
+            pytest.fail(f"output differs from golden/{relpath} (pytest --update-goldens to accept):\n{diff}")
+
+
+@pytest.fixture
+def golden(request) -> Golden:
+    return Golden(request.config.getoption("--update-goldens"))
+
+
+@pytest.fixture
+def shared() -> Path:
+    """The `../shared` folder of developer machines and CI; tests using it skip without it."""
+    if not SHARED.is_dir():
+        pytest.skip("../shared is not available (a user's clone has none)")
+    return SHARED
