@@ -1,0 +1,255 @@
+"""The `rmc` command line. `main(argv)` runs in-process and returns the exit code.
+
+Exit codes: 0 success, 1 user error (diagnostics printed), 2 internal error (an rmc bug).
+rich enters here (and in report rendering) only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Callable, Sequence
+
+from .. import __version__
+from .diagnostics import Diagnostic, DiagnosticError, internal_error_text
+
+EXIT_OK, EXIT_USER, EXIT_INTERNAL = 0, 1, 2
+
+
+class _UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors as a diagnostic-style message and exit code 1."""
+
+    def error(self, message: str):  # noqa: D102 - argparse hook
+        raise _UsageError(f"{self.prog}: {message}\n  = help: run `{self.prog} --help` for usage")
+
+
+def _console(stream=None):
+    from rich.console import Console
+
+    stream = stream or sys.stdout
+    return Console(file=stream, highlight=False, soft_wrap=False,
+                   width=None if stream.isatty() else 100, no_color=not stream.isatty())
+
+
+def _print_diagnostics(diagnostics: Sequence[Diagnostic]) -> None:
+    from rich.text import Text
+
+    console = _console(sys.stderr)
+    for d in diagnostics:
+        style = {"error": "bold red", "warning": "bold yellow"}.get(d.severity, "bold")
+        text = d.render()
+        head, _, rest = text.partition("\n")
+        console.print(Text(head, style=style) + (Text("\n" + rest) if rest else Text()))
+        console.print()
+
+
+# ------------------------------------------------------------------------------------ commands
+
+def _cmd_check(args) -> int:
+    from .driver import compile_spec
+    from .lower import LowerOptions
+
+    path = Path(args.file)
+    if path.suffix == ".rmap":
+        return _check_map(path, args)
+    compiled = compile_spec(path, LowerOptions(deadlock_resolution=not args.no_deadlock_resolution))
+    _print_diagnostics(compiled.warnings)
+    summary = _summary(compiled)
+    if args.json:
+        print(json.dumps(summary, indent=2, sort_keys=True))
+    else:
+        from .report import render_check
+
+        render_check(_console(), summary)
+    return EXIT_OK
+
+
+def _check_map(path: Path, args) -> int:
+    from .diagnostics import Reporter
+    from .maps import load_workspace
+
+    reporter = Reporter()
+    ws = load_workspace(path, reporter)
+    reporter.check()
+    _print_diagnostics(reporter.warnings)
+    summary = _map_summary(ws)
+    if args.json:
+        print(json.dumps(summary, indent=2, sort_keys=True))
+    else:
+        from .report import render_map
+
+        render_map(_console(), summary)
+    return EXIT_OK
+
+
+def _map_summary(ws) -> dict:
+    return {
+        "map": ws.name,
+        "dimension": ws.dimension,
+        "regions": [r.name for r in ws.regions],
+        "obstacles": [o.name for o in ws.obstacles],
+        "adjacency": {r: list(n) for r, n in ws.adjacency},
+    }
+
+
+def _summary(compiled) -> dict:
+    m, spec = compiled.mission, compiled.spec
+    sides = {}
+    for side, vs in (("env", spec.inputs), ("sys", spec.outputs)):
+        sides[side] = {"variables": [v.name for v in vs], "bits": sum(v.bits for v in vs)}
+    return {
+        "mission": m.name,
+        "file": m.path,
+        **_map_summary(m.workspace),
+        "robots": [{"name": r.name, "model": r.model.name, "start": r.start,
+                    "radius": r.model.radius, "max_speed": r.model.max_speed} for r in m.robots],
+        "sensors": list(m.sensors),
+        "actions": list(m.actions),
+        "dynamic_obstacles": m.dynamic_obstacles,
+        "variables": sides,
+        "propositions": {"env": sides["env"]["bits"], "sys": sides["sys"]["bits"]},
+        "formulas": spec.formula_count(),
+        "passes": list(spec.passes),
+        "warnings": [d.render() for d in compiled.warnings],
+    }
+
+
+def _load_spec(path: Path, args):
+    """A Spec from a mission (`.rml`, through the pipeline) or a spec file (.slugsin/.ltl/.json)."""
+    from .sources import read_source
+
+    suffix = path.suffix
+    if suffix == ".rml":
+        from .driver import compile_spec
+        from .lower import LowerOptions
+
+        compiled = compile_spec(path, LowerOptions(deadlock_resolution=not args.no_deadlock_resolution))
+        _print_diagnostics(compiled.warnings)
+        return compiled.spec
+    readers = _spec_readers()
+    if suffix not in readers:
+        raise DiagnosticError(Diagnostic.error(
+            "E0504", f"cannot tell the kind of `{path}` from its extension `{suffix or '(none)'}`",
+            help="rmc reads missions (.rml), maps (.rmap), and specs (" + ", ".join(sorted(readers)) + ")"))
+    return readers[suffix](read_source(path, what="specification file"))
+
+
+def _spec_readers() -> dict[str, Callable]:
+    from .parser.ltl import read_ltl
+    from .parser.slugsin import read_slugsin
+    from .printers.json import read_json
+
+    return {".slugsin": read_slugsin, ".ltl": read_ltl, ".json": read_json}
+
+
+def _cmd_export(args) -> int:
+    from .printers import FORMATS
+
+    spec = _load_spec(Path(args.file), args)
+    text = FORMATS[args.format](spec)
+    if args.output and args.output != "-":
+        Path(args.output).write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+    return EXIT_OK
+
+
+def _cmd_fmt(args) -> int:
+    from .format import format_map, format_mission
+    from .parser import parse_map, parse_mission
+    from .sources import read_source
+
+    status = EXIT_OK
+    for name in args.files:
+        path = Path(name)
+        is_map = path.suffix == ".rmap"
+        source = read_source(path, what="map file" if is_map else "mission file")
+        text = format_map(parse_map(source)) if is_map else format_mission(parse_mission(source))
+        if args.check:
+            if text != source.text:
+                print(f"{path}: not canonically formatted (run `rmc fmt --write {path}`)", file=sys.stderr)
+                status = EXIT_USER
+        elif args.write:
+            if text != source.text:
+                path.write_text(text, encoding="utf-8")
+        else:
+            sys.stdout.write(text)
+    return status
+
+
+# ------------------------------------------------------------------------------------ parser
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="rmc", description="Reactive Mission Compiler: multi-robot missions (RML) to "
+                     "provably correct, collision-free controllers.")
+    parser.add_argument("--version", action="version", version=f"rmc {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    check = sub.add_parser("check", help="parse and lower a mission (or check a map) and summarize it",
+                           description="Parse a mission and its map, lower them to GR(1), run the "
+                           "passes and print a summary. A .rmap file is checked on its own.")
+    check.add_argument("file", help="a mission (.rml) or map (.rmap) file")
+    check.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    check.add_argument("--no-deadlock-resolution", action="store_true",
+                       help="declare no deadlock inputs (the paper's planner without resolution)")
+    check.set_defaults(run=_cmd_check)
+
+    export = sub.add_parser("export", help="print the GR(1) specification in a given format",
+                            description="Print the specification of a mission after the passes, or "
+                            "convert a spec file (.slugsin, .ltl, .json) to another format.")
+    export.add_argument("file", help="a mission (.rml) or a spec file (.slugsin, .ltl, .json)")
+    export.add_argument("--format", "-f", required=True, choices=("ltl", "slugsin", "json"),
+                        help="output format")
+    export.add_argument("-o", "--output", help="write to this file instead of standard output")
+    export.add_argument("--no-deadlock-resolution", action="store_true",
+                        help="declare no deadlock inputs")
+    export.set_defaults(run=_cmd_export)
+
+    fmt = sub.add_parser("fmt", help="print missions or maps in canonical formatting",
+                         description="Canonical formatting of .rml and .rmap files (comments kept). "
+                         "Idempotent.")
+    fmt.add_argument("files", nargs="+", metavar="FILE", help="mission (.rml) or map (.rmap) files")
+    mode = fmt.add_mutually_exclusive_group()
+    mode.add_argument("--check", action="store_true", help="exit 1 if a file is not canonical")
+    mode.add_argument("--write", "-w", action="store_true", help="rewrite the files in place")
+    fmt.set_defaults(run=_cmd_fmt)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line on `argv` (default: sys.argv[1:]) and return the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
+        if getattr(args, "run", None) is None:
+            parser.print_help()
+            return EXIT_USER
+        return args.run(args)
+    except _UsageError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USER
+    except DiagnosticError as exc:
+        _print_diagnostics(exc.diagnostics)
+        errors = sum(d.is_error for d in exc.diagnostics)
+        print(f"error: aborting due to {errors} previous error{'s' if errors != 1 else ''}", file=sys.stderr)
+        return EXIT_USER
+    except SystemExit as exc:  # --help and --version
+        return exc.code if isinstance(exc.code, int) else EXIT_OK
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return EXIT_OK
+    except Exception as exc:  # every other exception is an rmc bug
+        print(internal_error_text(exc), file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+def entry_point() -> None:
+    sys.exit(main())
