@@ -371,6 +371,7 @@ class ModelDecl:
     name: Name
     base: Name
     params: tuple[ModelParam, ...] = ()
+    article: str = "a"
     span: Span | None = _span
 
 

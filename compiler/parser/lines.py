@@ -1,0 +1,133 @@
+"""Splitting an RML file into statements, before the grammar sees them.
+
+One statement per line; a line continues while a parenthesis is open. Comments (`#` to the end of the
+line, outside strings) are collected here and masked with spaces, and a statement's optional trailing
+`.` is dropped. Errors found at this level (unterminated string E0003, unbalanced parenthesis E0004)
+are reported per statement, so the rest of the file is still parsed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..ast import Comment
+from ..diagnostics import Diagnostic, Label, Source
+
+_BLANK = " \t\r\f\v"
+
+
+@dataclass(frozen=True, slots=True)
+class Chunk:
+    """One statement: the text that lark parses starts at offset `base` of the source."""
+
+    base: int
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class Split:
+    chunks: tuple[Chunk, ...]
+    comments: tuple[Comment, ...]
+    diagnostics: tuple[Diagnostic, ...]
+
+
+def split_statements(source: Source) -> Split:
+    """The statements, comments and lexical errors of a file, in source order."""
+    text = source.text
+    chunks: list[Chunk] = []
+    comments: list[Comment] = []
+    problems: list[Diagnostic] = []
+    pos = 0
+    while pos < len(text):
+        pos = _statement(source, pos, chunks, comments, problems)
+    return Split(tuple(chunks), tuple(comments), tuple(problems))
+
+
+def _statement(source: Source, pos: int, chunks: list[Chunk], comments: list[Comment],
+               problems: list[Diagnostic]) -> int:
+    """Scans one statement from `pos`; returns where the next one starts."""
+    text = source.text
+    n = len(text)
+    start = pos
+    opened: list[int] = []       # offsets of the open parentheses
+    masked: list[tuple[int, int]] = []
+    found: list[Comment] = []
+    first = last = -1            # first and last code character
+    reported = len(problems)
+    line_has_code = False
+    failed = False
+    i = pos
+    while i < n:
+        ch = text[i]
+        if ch == "\n":
+            if not opened:
+                break
+            line_has_code = False
+            i += 1
+            continue
+        if ch in _BLANK:
+            i += 1
+            continue
+        if ch == "#":
+            end = text.find("\n", i)
+            end = n if end < 0 else end
+            found.append(Comment(text[i:end].rstrip(), source.line_col(i)[0], line_has_code))
+            masked.append((i, end))
+            i = end
+            continue
+        if first < 0:
+            first = i
+        last = i
+        line_has_code = True
+        if ch == '"':
+            close = text.find('"', i + 1)
+            eol = text.find("\n", i + 1)
+            eol = n if eol < 0 else eol
+            if close < 0 or close > eol:
+                problems.append(Diagnostic.error(
+                    "E0003", "unterminated string", Label(source.span(i, eol), "this string is not closed"),
+                    help='strings end on the line where they start: write `"house.rmap"`'))
+                failed = True
+                last = eol - 1
+                i = eol
+                continue
+            last = close
+            i = close + 1
+            continue
+        if ch == "(":
+            opened.append(i)
+        elif ch == ")":
+            if opened:
+                opened.pop()
+            elif not failed:
+                problems.append(Diagnostic.error(
+                    "E0004", "unmatched closing parenthesis", Label(source.span(i, i + 1), "no `(` opens this"),
+                    help="remove it, or add the `(` it closes"))
+                failed = True
+        i += 1
+
+    if opened:
+        # The end of the file came inside parentheses: report the outermost open one and resume after
+        # its line, so the statements below it are still checked (and report their own errors).
+        where = opened[0]
+        del problems[reported:]
+        problems.append(Diagnostic.error(
+            "E0004", "unclosed parenthesis", Label(source.span(where, where + 1), "this `(` is never closed"),
+            help="add the missing `)`; a statement may continue on the next line only inside parentheses"))
+        eol = text.find("\n", where)
+        eol = n if eol < 0 else eol
+        where_line = source.line_col(where)[0]
+        comments.extend(c for c in found if c.line <= where_line)
+        return eol + 1
+
+    comments.extend(found)
+    if first >= 0 and not failed:
+        end = last + 1
+        if text[last] == "." and last > first:
+            end = last
+        body = list(text[first:end])
+        for a, b in masked:
+            for k in range(max(a, first), min(b, end)):
+                body[k - first] = " "
+        chunks.append(Chunk(first, "".join(body)))
+    return i + 1 if i < n else n
