@@ -19,9 +19,9 @@ Methods
   grid of `RAY_GRID`² cells; each line's intersection with a solid is exact (interval arithmetic over
   the crossings with its triangles), only the integration across the grid is a sampled estimate, whose
   error is about one cell width times the perimeter of the overlap's footprint. Overlaps whose
-  footprint falls between grid lines can be missed, except that a vertex of one solid lying inside the
-  other always triggers a finer local grid around it. Containment in a convex shape, shared boundaries
-  and point queries stay exact for meshes.
+  footprint falls between grid lines can be missed; a vertex of one solid lying inside the other sends
+  the search to a finer local grid around that vertex, so small overlaps at a corner are found.
+  Containment in a convex shape, shared boundaries and point queries stay exact for meshes.
 
 Tolerance: every function takes an absolute length `tol`. A point within `tol` of a shape is in it;
 edges and faces within `tol` of each other's line or plane count as collinear or coplanar; and a set of
@@ -29,6 +29,10 @@ dimension k counts as having positive measure only when its measure exceeds `tol
 (`negligible`), that is when it is thicker than `tol` across a piece of size `size`.
 
 Only numpy and scipy are imported at module level; trimesh is imported by `load_mesh` alone.
+
+>>> a, b, c = Box((0, 0), (2, 2)), Box((2, 0), (4, 2)), Box((2, 2), (3, 3))
+>>> shared_boundary(a, b), shared_boundary(a, c), interior_overlap(a, Box((1, 1), (3, 3)))
+(2.0, 0.0, 1.0)
 """
 
 from __future__ import annotations
