@@ -148,8 +148,9 @@ class _Lowerer:
         notes = ()
         if found is not None and found.kind != kind:
             notes = (f"`{name.text}` is a {found.kind}, not a {kind}",)
+        article = "an" if kind[0] in "aeiou" else "a"
         self.error(code, f"unknown {kind} `{name.text}`", name,
-                   label or f"not a {kind} of this mission",
+                   label or f"not {article} {kind} of this mission",
                    help=known_names_help(kind, name.text, candidates), notes=notes)
 
     # ---------------------------------------------------------------- declarations
@@ -177,7 +178,9 @@ class _Lowerer:
             if isinstance(item, ast.GroupDecl):
                 self.declare_group(item)
         if not self.sym.robots and not self.reporter.has_errors:
-            self.error("E0109", "the mission declares no robot", None,
+            header = next((i for i in self.tree.items if isinstance(i, ast.MissionHeader)), None)
+            self.error("E0109", "the mission declares no robot",
+                       header.name if header else self.source.span(0, 0), "this mission has no robots",
                        help="add a line such as `robot r1 is a holonomic starting in REGION`")
 
     def declare_model(self, item: ast.ModelDecl) -> None:
@@ -243,7 +246,8 @@ class _Lowerer:
         kind = "sensor" if isinstance(item, ast.SensorDecl) else "action"
         robots = []
         for r in item.robots:
-            if r.text not in self.sym.robots:
+            decl = self.sym.decls.get(r.text)
+            if decl is None or decl.kind != "robot":
                 self.unknown("robot", "E0101", r, self.sym.robots)
             else:
                 robots.append(r.text)
@@ -270,7 +274,7 @@ class _Lowerer:
             else:
                 kinds.append(decl.kind)
         if len(set(kinds)) > 1:
-            self.error("E0108", f"group `{item.name.text}` mixes " + " and ".join(sorted(set(kinds))) + "s",
+            self.error("E0108", f"group `{item.name.text}` mixes " + " and ".join(k + "s" for k in sorted(set(kinds))),
                        item, help="a group holds only regions, only sensors or only actions")
             return
         if self.declare(item.name, "group") and kinds:
@@ -316,15 +320,18 @@ class _Lowerer:
         span = _span(node)
         problems = section_problems(self.spec_view(), section, expr)
         if problems:
-            mixing = [p for p in problems if "system variable" in p]
-            code = "E0601" if mixing else "E0201"
-            what = {"env_safety": "an environment assumption", "env_init": "an environment initial condition"}
-            self.error(code, f"this sentence cannot be {what.get(section, section.replace('_', ' '))}"
-                       if mixing else "formula outside GR(1)", span, problems[0],
-                       help=("an environment assumption may only constrain what the environment "
-                             "controls next: sensors, completions and deadlock inputs; use the past "
-                             "tense (`was moving to`, `was doing`) for the robots' current commands"
-                             if mixing else "see the GR(1) fragment in docs/language.md"))
+            if not any("system variable" in p for p in problems):
+                self.error("E0201", "formula outside GR(1)", span, problems[0],
+                           help="see the GR(1) fragment in docs/language.md")
+            elif section == "env_init":
+                self.error("E0601", "this formula cannot be an environment initial condition", span,
+                           problems[0], help="environment initial conditions mention only inputs "
+                           "(sensors, completions, deadlock inputs); conditions on outputs go to `sys init`")
+            else:
+                self.error("E0601", "this sentence cannot be an environment assumption", span, problems[0],
+                           help="an environment assumption may only constrain what the environment "
+                                "controls next: sensors, completions and deadlock inputs; use the past "
+                                "tense (`was moving to`, `was doing`) for the robots' current commands")
             return
         self.sections[section].append(Formula(expr, Provenance(span, "lower", note)))
 
