@@ -45,7 +45,7 @@ def _print_diagnostics(diagnostics: Sequence[Diagnostic]) -> None:
         style = {"error": "bold red", "warning": "bold yellow"}.get(d.severity, "bold")
         text = d.render()
         head, _, rest = text.partition("\n")
-        console.print(Text(head, style=style) + (Text("\n" + rest) if rest else Text()))
+        console.print(Text(head, style=style) + (Text("\n" + rest) if rest else Text()), soft_wrap=True)
         console.print()
 
 

@@ -8,9 +8,13 @@ from rich.table import Table
 from .ir import SECTION_TITLES
 
 
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
 def render_map(console: Console, s: dict) -> None:
-    console.print(f"[bold]map[/bold] {s['map']}: {s['dimension']}D, {len(s['regions'])} regions, "
-                  f"{len(s['obstacles'])} static obstacles")
+    console.print(f"[bold]map[/bold] {s['map']}: {s['dimension']}D, {_count(len(s['regions']), 'region')}, "
+                  f"{_count(len(s['obstacles']), 'static obstacle')}")
     table = Table("region", "adjacent to", title="Adjacency", title_justify="left")
     for region in s["regions"]:
         table.add_row(region, ", ".join(s["adjacency"][region]) or "(none)")
@@ -38,8 +42,8 @@ def render_check(console: Console, s: dict) -> None:
         v = s["variables"][side]
         variables.add_row(title, str(len(v["variables"])), str(v["bits"]), ", ".join(v["variables"]))
     console.print(variables)
-    formulas = Table("section", "formulas", title="GR(1) formulas after passes: " +
-                     (", ".join(s["passes"]) or "none"), title_justify="left")
+    console.print("GR(1) formulas after the passes: " + (", ".join(s["passes"]) or "none"))
+    formulas = Table("section", "formulas")
     for section, count in s["formulas"].items():
         formulas.add_row(SECTION_TITLES[section], str(count))
     console.print(formulas)
