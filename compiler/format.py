@@ -38,7 +38,7 @@ def format_map(tree: ast.MapFile) -> str:
 
 def format_number(value: float) -> str:
     """Shortest text that reads back as `value`: `2`, `0.25`, `-1.5`, `1e-07`."""
-    text = repr(float(value))
+    text = repr(float(value)) if value != 0 else "0"   # also -0.0
     return text[:-2] if text.endswith(".0") else text
 
 

@@ -344,7 +344,7 @@ def mutated(draw):
     return ("mission" if path.suffix == ".rml" else "map"), text
 
 
-@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=int(__import__("os").environ.get("RMC_FUZZ", 250)), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated())
 def test_fuzz_only_diagnostics(case):
     """Mutated files parse or fail with diagnostics; whatever parses formats back to the same tree."""
