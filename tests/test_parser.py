@@ -361,3 +361,21 @@ def test_fuzz_only_diagnostics(case):
     again = parse(fmt, kind)
     assert again == tree, fmt
     assert (format_mission if kind == "mission" else format_map)(again) == fmt
+
+
+def test_deep_nesting_is_a_diagnostic_not_a_crash():
+    assert parse("always " + "(" * 50 + "a" + ")" * 50).items
+    [d] = errors("always " + "(" * 500 + "a" + ")" * 500)
+    assert d.code == "E0002" and "nested too deeply" in d.message
+    [d] = errors("ltl sys safety: " + " & ".join(["a"] * 2000))
+    assert "nested too deeply" in d.message
+    assert len(parse("always " + " and ".join(["a"] * 3000)).items[0].cond.args) == 3000
+
+
+@settings(max_examples=int(__import__("os").environ.get("RMC_FUZZ", 150)), deadline=None)
+@given(st.text(st.characters(blacklist_categories=("Cs",)), max_size=80), st.sampled_from(["mission", "map"]))
+def test_random_text_only_diagnostics(text, kind):
+    try:
+        parse(text, kind)
+    except DiagnosticError as e:
+        assert all(d.primary is not None and d.help for d in e.diagnostics)

@@ -20,7 +20,7 @@ from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, VisitError
 
 from .. import ast
-from ..diagnostics import Diagnostic, DiagnosticError, Source
+from ..diagnostics import Diagnostic, DiagnosticError, Label, Source
 from .build import MapBuilder, MissionBuilder
 from .errors import ErrorContext, Failure, diagnose
 from .lines import split_statements
@@ -61,6 +61,20 @@ class _Grammar:
             return Failure(e, tokens, state.position, accepts)
 
 
+# Later passes recurse over formulas: beyond this parse-tree depth (about 90 nested parentheses, or a
+# chain of 300 `&`s in raw LTL) a statement is refused here rather than overflowing the stack there.
+MAX_DEPTH = 300
+
+
+def _depth(tree: Tree) -> int:
+    deepest, stack = 0, [(tree, 1)]
+    while stack:
+        node, depth = stack.pop()
+        deepest = max(deepest, depth)
+        stack.extend((c, depth + 1) for c in node.children if isinstance(c, Tree))
+    return deepest
+
+
 @functools.cache
 def _grammar(kind: str) -> _Grammar:
     return _Grammar(kind)
@@ -74,6 +88,12 @@ def _parse(grammar: _Grammar, builder, source: Source):
         result = grammar.parse_chunk(chunk.text)
         if isinstance(result, Failure):
             problems.append(diagnose(grammar.errors, source, chunk.base, chunk.text, result))
+            continue
+        if _depth(result) > MAX_DEPTH:
+            problems.append(Diagnostic.error(
+                "E0002", "this statement is nested too deeply",
+                Label(source.span(chunk.base, chunk.base + len(chunk.text.rstrip())), "too deep to compile"),
+                help="split it into several sentences, or remove redundant parentheses and `not`s"))
             continue
         build = builder(source, chunk.base)
         try:

@@ -7,7 +7,7 @@ dimension) are collected in `problems`, never raised.
 
 from __future__ import annotations
 
-from lark import Token, Transformer, v_args
+from lark import Token, Transformer_NonRecursive, v_args
 
 from .. import ast
 from ..diagnostics import Diagnostic, Label, Source, Span
@@ -23,7 +23,7 @@ class _PairTail:
 
 
 @v_args(meta=True)
-class _Builder(Transformer):
+class _Builder(Transformer_NonRecursive):
     def __init__(self, source: Source, base: int):
         super().__init__()
         self.source = source

@@ -28,6 +28,9 @@ _LTL_OPERATORS = frozenset({"&", "|", "->", "<->"})
 _PHRASES = {"infinitely": "infinitely often", "moving": "moving to", "stays": "stays there",
             "eventually": "eventually visits", "goes": "goes to", "dynamic": "dynamic obstacles",
             "only": "only if", "starting": "starting in", "use": "use map"}
+_MAP_WORDS = frozenset({"map", "dimension", "boundary", "region", "obstacle", "connect", "disconnect"})
+_MISSION_WORDS = frozenset({"mission", "use", "robot", "robots", "sensor", "action", "group", "model",
+                            "dynamic", "if", "always", "never", "infinitely", "assume", "ltl"})
 _SHAPES = frozenset({"box", "polygon", "polyhedron", "mesh"})
 _VERBS = ("patrols", "visits", "avoids", "goes to", "does")
 
@@ -66,7 +69,7 @@ class ErrorContext:
                     continue
                 for example in mistake.examples:
                     failure = self._parse_chunk(example)
-                    assert failure is not None and isinstance(failure.error, UnexpectedToken), example
+                    assert isinstance(failure, Failure) and isinstance(failure.error, UnexpectedToken), example
                     key = (failure.state, failure.accepts)
                     exact.setdefault(key + (failure.error.token.type,), mistake)
                     by_state.setdefault(key, mistake)
@@ -130,7 +133,8 @@ def diagnose(ctx: ErrorContext, source: Source, base: int, text: str, failure: F
 
     what = _describe_expected(accepts, _name_role(ctx, before))
     after = _context_words(ctx, before)
-    code = "E0005" if ("NUMBER" in accepts or (before and before[-1].type == "NUMBER")) else "E0002"
+    in_point = bool(before) and before[-1].type == "NUMBER" and accepts <= {",", ")"}
+    code = "E0005" if ("NUMBER" in accepts or in_point) else "E0002"
     help = f"the form is {quote_form(best_form)}" if best_form else _starts_help(ctx)
     if misspelt:
         help = f"did you mean `{misspelt}`?" + (f" (the form is {quote_form(best_form)})" if best_form else "")
@@ -175,6 +179,11 @@ def _unknown_sentence(ctx: ErrorContext, span, tok: Token, before, best_form: st
     else:
         label = f"`{tok}` does not follow a robot in any sentence"
     help = f"did you mean {quote_form(best_form)}?" if best_form else _starts_help(ctx)
+    first = str(before[0]) if before else str(tok)
+    if ctx.kind == "mission" and first in _MAP_WORDS:
+        help = f"`{first}` statements belong in the map file (`.rmap`) that `use map` names"
+    elif ctx.kind == "map" and first in _MISSION_WORDS:
+        help = f"`{first}` statements belong in a mission file (`.rml`); a map only describes the workspace"
     return Diagnostic.error("E0001", f"unknown {what}", Label(span, label), help=help)
 
 
