@@ -341,7 +341,8 @@ def any_specs(draw):
                 passes=tuple(draw(st.lists(st.text(max_size=5), max_size=2))), **sections)
 
 
-FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+FAST = settings(max_examples=60, deadline=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
 @FAST
@@ -381,8 +382,11 @@ def random_valuation(rng: random.Random, spec: Spec) -> dict[str, object]:
     return {v.name: rng.random() < 0.5 if v.is_bool else rng.choice(v.domain) for v in spec.variables}
 
 
+SEEDS = st.integers(0, 2**32 - 1).map(random.Random)  # valuations from a seed: little entropy drawn
+
+
 @FAST
-@given(specs(), st.randoms(use_true_random=False))
+@given(specs(), SEEDS)
 def test_encode_expr_preserves_meaning(spec, rng):
     for _, formulas in spec.sections():
         for g in formulas:
@@ -409,7 +413,7 @@ def assert_equivalent(expected: Spec, actual: Spec, rng: random.Random, samples:
 
 
 @FAST
-@given(specs(), st.randoms(use_true_random=False))
+@given(specs(), SEEDS)
 def test_slugsin_round_trip_is_equivalent(spec, rng):
     text = print_slugsin(spec)
     back = read_slugsin(text, "random.slugsin")

@@ -8,7 +8,8 @@ associative), `next(...)`, `true`, `false`, `x = v`; n-ary `&`/`|` print flat, a
 only where needed, plus around `x = v` under `!` (`!(x = v)`, for legibility), so that nesting is
 kept exactly (`(a & b) & c` stays a nested And). Names that are keywords or not identifiers
 (`[A-Za-z0-9_][A-Za-z0-9_.@]*`, inner `-` allowed) are double-quoted with JSON escapes.
-Provenance is a trailing `# location (origin) note` comment, ignored by the reader.
+Provenance is a trailing `# location (origin) note` comment, ignored by the reader. Formulas
+are printed as trees: a DAG read from slugsin memory (`$`/`?`) comes out expanded.
 
 The reader restores everything but provenance: `read_ltl(print_ltl(s)) == s` for every Spec whose
 And/Or nodes have at least two arguments (`And(())` prints as `true`, `And((a,))` as `a`).
