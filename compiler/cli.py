@@ -51,26 +51,35 @@ def _print_diagnostics(diagnostics: Sequence[Diagnostic]) -> None:
 
 # ------------------------------------------------------------------------------------ commands
 
-def _cmd_check(args) -> int:
+def _compile(path: Path, args):
     from .driver import compile_spec
     from .lower import LowerOptions
+
+    compiled = compile_spec(path, LowerOptions(deadlock_resolution=not args.no_deadlock_resolution))
+    _print_diagnostics(compiled.warnings)
+    return compiled
+
+
+def _emit(summary: dict, args, render: Callable) -> int:
+    """Print a summary as JSON (`--json`) or as rich tables."""
+    if args.json:
+        print(json.dumps(summary, indent=2, sort_keys=True))
+    else:
+        render(_console(), summary)
+    return EXIT_OK
+
+
+def _cmd_check(args) -> int:
+    from . import report
 
     path = Path(args.file)
     if path.suffix == ".rmap":
         return _check_map(path, args)
-    compiled = compile_spec(path, LowerOptions(deadlock_resolution=not args.no_deadlock_resolution))
-    _print_diagnostics(compiled.warnings)
-    summary = _summary(compiled)
-    if args.json:
-        print(json.dumps(summary, indent=2, sort_keys=True))
-    else:
-        from .report import render_check
-
-        render_check(_console(), summary)
-    return EXIT_OK
+    return _emit(_summary(_compile(path, args)), args, report.render_check)
 
 
 def _check_map(path: Path, args) -> int:
+    from . import report
     from .diagnostics import Reporter
     from .maps import load_workspace
 
@@ -78,14 +87,7 @@ def _check_map(path: Path, args) -> int:
     ws = load_workspace(path, reporter)
     reporter.check()
     _print_diagnostics(reporter.warnings)
-    summary = _map_summary(ws)
-    if args.json:
-        print(json.dumps(summary, indent=2, sort_keys=True))
-    else:
-        from .report import render_map
-
-        render_map(_console(), summary)
-    return EXIT_OK
+    return _emit(_map_summary(ws), args, report.render_map)
 
 
 def _map_summary(ws) -> dict:
@@ -126,12 +128,7 @@ def _load_spec(path: Path, args):
 
     suffix = path.suffix
     if suffix == ".rml":
-        from .driver import compile_spec
-        from .lower import LowerOptions
-
-        compiled = compile_spec(path, LowerOptions(deadlock_resolution=not args.no_deadlock_resolution))
-        _print_diagnostics(compiled.warnings)
-        return compiled.spec
+        return _compile(path, args).spec
     readers = _spec_readers()
     if suffix not in readers:
         raise DiagnosticError(Diagnostic.error(
