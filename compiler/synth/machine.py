@@ -1,0 +1,75 @@
+"""Explicit strategies and counterstrategies: the documented result of GR(1) synthesis (DESIGN.md §4).
+
+Both are a `Machine` over the Boolean (bit-encoded) spec that was solved: `Machine.spec` is that spec
+(`rmc.compiler.encoding.encode_spec` of the user's spec), `inputs` and `outputs` are its variables in
+declaration order, and every `Node.valuation` gives the current value of `inputs + outputs`, in that
+order. Decode a valuation to the user's names with `Machine.assignment` and
+`rmc.compiler.encoding.decode_valuation`.
+
+**Strategy** (`kind == "strategy"`, the system's winning Mealy machine, as slugs's explicit strategy).
+A node is a state (x, y) plus the memory `rank == (j,)`: the index of the system goal it pursues.
+For every next input x' with ρe(x, y, x') the node has exactly one successor whose inputs are x', and
+every successor (x', y') satisfies ρs(x, y, x', y'). Initial nodes satisfy θe ∧ θs; with the default
+semantics there is one for every x ⊨ θe, with `robotics_init` there is one for every (x, y) ⊨ θe ∧ θs.
+Every infinite run that satisfies all environment goals satisfies all system goals.
+
+**Counterstrategy** (`kind == "counterstrategy"`, the environment's winning strategy, as slugs's
+`--counterStrategy`). A node is a state (x, y) plus `rank == (j, i, r)`: the system goal j the
+environment keeps from being met, the environment goal i it heads for, and r, the node's distance in the
+attractor that brings the play to i (0 for nodes where the environment has no further obligation, such
+as dead ends). `env_move` is the next input x' the environment chooses, with ρe(x, y, x'); the
+successors are *all* states (x', y') with ρs(x, y, x', y'). A node with an `env_move` but no successor
+is a dead end for the system (it has no legal answer), where the environment wins. With the default
+semantics the initial nodes are all (x0, y) ⊨ θs for one x0 ⊨ θe (`initial_input`, possibly with no
+node when no y satisfies θs); with `robotics_init`, one (x0, y0) ⊨ θe ∧ θs. Every infinite run
+satisfies all environment goals and misses some system goal forever.
+
+Liveness goals may mention next-state variables; they are then judged on the edges of the machine.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..ir import Spec
+
+STRATEGY = "strategy"
+COUNTERSTRATEGY = "counterstrategy"
+
+
+@dataclass(frozen=True, slots=True)
+class Node:
+    valuation: tuple[bool, ...]
+    rank: tuple[int, ...]
+    successors: tuple[int, ...]
+    env_move: tuple[bool, ...] | None = None   # counterstrategies only: the chosen next inputs
+
+
+@dataclass(frozen=True, slots=True)
+class Machine:
+    kind: str
+    spec: Spec
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    nodes: tuple[Node, ...]
+    initial: tuple[int, ...]
+    robotics_init: bool = False
+    initial_input: tuple[bool, ...] | None = None   # counterstrategies, default semantics
+
+    def __post_init__(self) -> None:
+        assert self.kind in (STRATEGY, COUNTERSTRATEGY), self.kind
+        width = len(self.inputs) + len(self.outputs)
+        for n in self.nodes:
+            assert len(n.valuation) == width, (len(n.valuation), width)
+            assert all(0 <= s < len(self.nodes) for s in n.successors), n
+
+    @property
+    def variables(self) -> tuple[str, ...]:
+        return self.inputs + self.outputs
+
+    def assignment(self, index: int) -> dict[str, bool]:
+        """The current values of all bits at a node, by name."""
+        return dict(zip(self.variables, self.nodes[index].valuation))
+
+    def __len__(self) -> int:
+        return len(self.nodes)
