@@ -1,0 +1,98 @@
+"""GR(1) synthesis with BDDs (DESIGN.md §4): realizability, strategies and counterstrategies.
+
+>>> from rmc.compiler.parser.slugsin import read_slugsin
+>>> spec = read_slugsin("[INPUT]\\na\\n[OUTPUT]\\nb\\n[SYS_TRANS]\\nb' & ! a'\\n[SYS_LIVENESS]\\nb\\n")
+>>> synthesize(spec).realizable
+True
+
+`synthesize` is the only entry point; the game semantics are slugs's (see `gr1`), the machines are
+documented in `machine`. dd enters the project only through this package.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+
+from ..ir import Spec
+from .machine import COUNTERSTRATEGY, STRATEGY, Machine, Node
+
+__all__ = ["synthesize", "Synthesis", "SymbolicStrategy", "Machine", "Node", "STRATEGY",
+           "COUNTERSTRATEGY"]
+
+
+def __getattr__(name: str):
+    if name == "SymbolicStrategy":
+        from .strategy import SymbolicStrategy
+
+        return SymbolicStrategy
+    raise AttributeError(name)
+
+
+@dataclass(frozen=True)
+class Synthesis:
+    """What `synthesize` found.
+
+    `seconds` is the wall-clock time of solving plus the extraction asked for (not reading or
+    encoding); `bdd_nodes_peak` is CUDD's peak number of live nodes; `stats` has the iteration
+    counts (`z_iterations`, `y_iterations`, `x_iterations`), `reorderings`, `reordering_seconds` and
+    phase times (`build_seconds`, `solve_seconds`, `extract_seconds`, `counter_seconds`), and the
+    machine sizes (`strategy_states`, `counterstrategy_states`).
+    """
+
+    realizable: bool
+    seconds: float
+    bdd_nodes_peak: int
+    strategy: Machine | None = None
+    counterstrategy: Machine | None = None
+    symbolic: object | None = None  # SymbolicStrategy
+    stats: dict = field(default_factory=dict)
+
+
+def synthesize(spec: Spec, *, robotics_init: bool = False, strategy: bool = False,
+               counterstrategy: bool = False) -> Synthesis:
+    """Solve the GR(1) game of `spec` (enumerations allowed) and extract what is asked.
+
+    `robotics_init` is slugs's `--sysInitRoboticsSemantics`: every state allowed by both initial
+    conditions must be winning (default: for every initial input, some initial output).
+    With `strategy`, a realizable spec gets an explicit `Machine` of kind "strategy" and its
+    `SymbolicStrategy`; with `counterstrategy`, an unrealizable one gets the environment's machine.
+    """
+    from ..encoding import encode_spec
+    from .bdd import Game
+    from .gr1 import solve
+
+    boolean = spec if all(v.is_bool for v in spec.variables) else encode_spec(spec)
+    t0 = time.perf_counter()
+    game = Game.build(boolean)
+    t1 = time.perf_counter()
+    solution = solve(game, robotics_init=robotics_init, rings=strategy,
+                     stop_early=not (strategy or counterstrategy))
+    stats = dict(solution.stats)
+    stats["build_seconds"] = t1 - t0
+    machine = counter = symbolic = None
+    if solution.realizable and strategy:
+        from .strategy import SymbolicStrategy, extract
+
+        t2 = time.perf_counter()
+        symbolic = SymbolicStrategy(game, solution.Z, solution.rings)
+        machine = extract(symbolic, robotics_init=robotics_init)
+        stats["extract_seconds"] = time.perf_counter() - t2
+        stats["strategy_states"] = len(machine)
+    if not solution.realizable and counterstrategy:
+        from .counter import extract_counterstrategy
+
+        t2 = time.perf_counter()
+        counter = extract_counterstrategy(game, solution, robotics_init=robotics_init)
+        stats["counter_seconds"] = time.perf_counter() - t2
+        stats["counterstrategy_states"] = len(counter)
+    seconds = time.perf_counter() - t0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # dd 0.6 warns that the unit of `mem` changed
+        bstats = game.bdd.statistics()
+    stats["reorderings"] = int(bstats["n_reorderings"])
+    stats["reordering_seconds"] = float(bstats["reordering_time"])
+    stats["bdd_variables"] = int(bstats["n_vars"])
+    return Synthesis(solution.realizable, seconds, int(bstats["peak_live_nodes"]), machine, counter,
+                     symbolic, stats)
