@@ -1,9 +1,12 @@
 """GR(1) synthesis with BDDs (DESIGN.md §4): realizability, strategies and counterstrategies.
 
 >>> from rmc.compiler.parser.slugsin import read_slugsin
->>> spec = read_slugsin("[INPUT]\\na\\n[OUTPUT]\\nb\\n[SYS_TRANS]\\nb' & ! a'\\n[SYS_LIVENESS]\\nb\\n")
->>> synthesize(spec).realizable
-True
+>>> spec = read_slugsin("[INPUT]\\na\\n[OUTPUT]\\nb\\n[ENV_LIVENESS]\\na\\n[SYS_TRANS]\\n! ^ b' a'\\n[SYS_LIVENESS]\\nb\\n")
+>>> r = synthesize(spec, strategy=True)
+>>> r.realizable, len(r.strategy), r.strategy.initial
+(True, 3, (0, 1))
+>>> [(n.valuation, n.rank, n.successors) for n in r.strategy.nodes]
+[((False, False), (0,), (0, 2)), ((True, False), (0,), (0, 2)), ((True, True), (0,), (0, 2))]
 
 `synthesize` is the only entry point; the game semantics are slugs's (see `gr1`), the machines are
 documented in `machine`. dd enters the project only through this package.
