@@ -75,7 +75,10 @@ def _cmd_check(args) -> int:
     path = Path(args.file)
     if path.suffix == ".rmap":
         return _check_map(path, args)
-    return _emit(_summary(_compile(path, args)), args, report.render_check)
+    compiled = _compile(path, args)
+    summary = _summary(compiled)
+    summary.update(_synthesize(compiled.spec, args, strategy=False, counterstrategy=False)[1])
+    return _emit(summary, args, report.render_check)
 
 
 def _check_map(path: Path, args) -> int:
@@ -122,14 +125,19 @@ def _summary(compiled) -> dict:
     }
 
 
-def _load_spec(path: Path, args):
-    """A Spec from a mission (`.rml`, through the pipeline) or a spec file (.slugsin/.ltl/.json)."""
+def _load_spec(path: Path, args, *, default_reader: str | None = None):
+    """A Spec from a mission (`.rml`, through the pipeline) or a spec file (.slugsin/.ltl/.json).
+
+    With `default_reader`, files of other extensions are read in that format (slugs corpora use .txt).
+    """
     from .sources import read_source
 
     suffix = path.suffix
     if suffix == ".rml":
         return _compile(path, args).spec
     readers = _spec_readers()
+    if suffix not in readers and default_reader is not None:
+        suffix = default_reader
     if suffix not in readers:
         raise DiagnosticError(Diagnostic.error(
             "E0504", f"cannot tell the kind of `{path}` from its extension `{suffix or '(none)'}`",
@@ -154,6 +162,63 @@ def _cmd_export(args) -> int:
         Path(args.output).write_text(text, encoding="utf-8")
     else:
         sys.stdout.write(text)
+    return EXIT_OK
+
+
+def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool) -> tuple[object, dict]:
+    """Solve, extract what was asked, check every extracted machine; the result and its JSON fields."""
+    from .synth import synthesize
+
+    result = synthesize(spec, robotics_init=args.robotics_init, strategy=strategy,
+                        counterstrategy=counterstrategy)
+    fields = {"realizable": result.realizable, "seconds": round(result.seconds, 6),
+              "bdd_nodes_peak": result.bdd_nodes_peak}
+    for name, machine in (("strategy", result.strategy), ("counterstrategy", result.counterstrategy)):
+        if machine is None:
+            continue
+        fields[f"{name}_states"] = len(machine)
+        if not getattr(args, "no_check", False):
+            from .synth.check import check
+
+            report = check(machine)
+            fields[f"{name}_checked"] = report.ok
+            fields["check_seconds"] = round(fields.get("check_seconds", 0.0) + report.seconds, 6)
+            if not report.ok:
+                raise AssertionError(f"the extracted {name} fails the independent checker: "
+                                     + "; ".join(report.problems[:5]))
+    return result, fields
+
+
+def _write_machine(machine, target: str, original) -> None:
+    from .synth import export
+
+    if target.endswith(".json"):
+        text = export.to_json(machine)
+    elif target.endswith(".dot"):
+        text = export.to_dot(machine, original)
+    else:
+        text = export.to_slugs_text(machine)
+    if target == "-":
+        sys.stdout.write(text)
+    else:
+        Path(target).write_text(text, encoding="utf-8")
+
+
+def _cmd_synth(args) -> int:
+    spec = _load_spec(Path(args.file), args, default_reader=".slugsin")
+    wants_machine = args.strategy is not None
+    result, fields = _synthesize(spec, args, strategy=wants_machine,
+                                 counterstrategy=args.counterstrategy)
+    machine = result.strategy if result.realizable else result.counterstrategy
+    if machine is not None and args.strategy is not None:
+        _write_machine(machine, args.strategy, spec)
+    elif args.strategy is not None:
+        print("note: the specification is unrealizable, so there is no strategy to write; "
+              "add --counterstrategy to write the environment's winning strategy", file=sys.stderr)
+    if args.json:
+        print(json.dumps(fields, sort_keys=True))
+    else:
+        print(f"RESULT: {'realizable' if result.realizable else 'unrealizable'}")
     return EXIT_OK
 
 
@@ -195,6 +260,8 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     check.add_argument("--no-deadlock-resolution", action="store_true",
                        help="declare no deadlock inputs (the paper's planner without resolution)")
+    check.add_argument("--robotics-init", action="store_true",
+                       help="decide realizability with slugs's --sysInitRoboticsSemantics")
     check.set_defaults(run=_cmd_check)
 
     export = sub.add_parser("export", help="print the GR(1) specification in a given format",
@@ -207,6 +274,27 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--no-deadlock-resolution", action="store_true",
                         help="declare no deadlock inputs")
     export.set_defaults(run=_cmd_export)
+
+    synth = sub.add_parser("synth", help="decide realizability of a GR(1) spec and extract strategies",
+                           description="Solve the GR(1) game of a specification (.slugsin and slugs's "
+                           ".txt corpora, .ltl, .json, or a mission .rml). Prints `RESULT: realizable` or "
+                           "`RESULT: unrealizable` and exits 0; 1 for bad input.")
+    synth.add_argument("file", help="a spec file (.slugsin, .ltl, .json; other extensions are read as "
+                       "slugsin) or a mission (.rml)")
+    synth.add_argument("--robotics-init", action="store_true",
+                       help="every state satisfying both initial conditions must be winning "
+                       "(slugs's --sysInitRoboticsSemantics)")
+    synth.add_argument("--counterstrategy", action="store_true",
+                       help="when unrealizable, extract the environment's winning strategy")
+    synth.add_argument("--strategy", metavar="OUT",
+                       help="extract the explicit strategy (or, with --counterstrategy, the "
+                       "counterstrategy) and write it: OUT.json (rmc-strategy JSON), OUT.dot "
+                       "(Graphviz), anything else in slugs's text format; `-` for standard output")
+    synth.add_argument("--no-check", action="store_true",
+                       help="do not run the independent checker on extracted machines")
+    synth.add_argument("--json", action="store_true", help="print one JSON object instead of RESULT")
+    synth.add_argument("--no-deadlock-resolution", action="store_true", help=argparse.SUPPRESS)
+    synth.set_defaults(run=_cmd_synth)
 
     fmt = sub.add_parser("fmt", help="print missions or maps in canonical formatting",
                          description="Canonical formatting of .rml and .rmap files (comments kept). "

@@ -47,3 +47,7 @@ def render_check(console: Console, s: dict) -> None:
     for section, count in s["formulas"].items():
         formulas.add_row(SECTION_TITLES[section], str(count))
     console.print(formulas)
+    if "realizable" in s:
+        verdict = "[bold green]realizable[/]" if s["realizable"] else "[bold red]unrealizable[/]"
+        console.print(f"{verdict} (GR(1) synthesis in {s['seconds']:.2f} s, "
+                      f"{s['bdd_nodes_peak']:,} BDD nodes at peak)")

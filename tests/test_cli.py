@@ -49,6 +49,9 @@ def test_check_json(capsys, golden, mission):
     assert set(summary["formulas"]) == {"env_init", "env_safety", "env_liveness",
                                         "sys_init", "sys_safety", "sys_liveness"}
     assert summary["propositions"]["env"] > 0 and summary["propositions"]["sys"] > 0
+    # timing and BDD sizes vary between runs and solver versions: checked for shape, not golden
+    assert summary.pop("seconds") >= 0
+    assert summary.pop("bdd_nodes_peak") > 0
     golden.check(f"cli/{mission.stem}.check.json", json.dumps(summary, indent=2, sort_keys=True) + "\n")
 
 
