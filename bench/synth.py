@@ -1,0 +1,197 @@
+"""Benchmark of GR(1) synthesis: rmc on the slugs and deadlock corpora and the examples, beside slugs.
+
+    python bench/synth.py [--filter REGEX] [--heavy] [--strategy] [--timeout S] [--json OUT]
+
+Runs `rmc synth FILE --json` as a whole process per file (what a user waits for: start-up, reading,
+solving) and reports its wall time ("rmc s") and the in-process synthesis time that rmc reports
+("solve s"). With `SLUGS=/path/to/slugs` set, slugs runs on the same file right after rmc (alternating,
+so both see the same machine load) with the options listed in the corpus's `expected.tsv`, and the table
+gets the ratio rmc/slugs of whole-process times and their geometric mean.
+
+`--strategy` extracts explicit strategies (rmc `--strategy`, slugs `--explicitStrategy`, both written
+to /dev/null) for realizable files and counterstrategies (`--counterstrategy`) for unrealizable ones.
+Every extracted machine is verified by rmc's independent checker; the checker's own time is reported by
+rmc and subtracted from rmc's wall time, so both tools are timed on the same work.
+Realizability is compared with `expected.tsv`; any disagreement makes the script exit with 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import re
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+SHARED = Path(os.environ.get("RMC_SHARED", REPO.parent / "shared"))
+CORPORA = ("slugs", "deadlock")
+
+
+@dataclass
+class Case:
+    corpus: str
+    path: Path
+    robotics: bool
+    expected: str            # "yes", "no", "unknown" or "" (examples)
+    slugs_listed: str        # slugs seconds as listed in expected.tsv
+    ci: bool = True          # small enough for CI (column `ci` of the slugs corpus)
+    results: dict = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        suffix = " (robotics)" if self.robotics else ""
+        return f"{self.corpus}/{self.path.relative_to(self.path.parents[1]) if self.corpus == 'slugs' else self.path.name}{suffix}"
+
+
+def cases() -> list[Case]:
+    out = []
+    for corpus in CORPORA:
+        root = SHARED / "benchmarks" / corpus
+        table = root / "expected.tsv"
+        if not table.is_file():
+            continue
+        with table.open() as f:
+            for row in csv.DictReader(f, delimiter="\t"):
+                out.append(Case(corpus, root / row["file"],
+                                "sysInitRoboticsSemantics" in (row.get("slugs_options") or ""),
+                                row["realizable"], row.get("slugs_seconds") or "",
+                                (row.get("ci") or "yes") == "yes"))
+    for mission in sorted((REPO / "examples").glob("*/*.rml")):
+        out.append(Case("examples", mission, False, "", ""))
+    return out
+
+
+def heavy(case: Case) -> bool:
+    """Files on which slugs needs at least a second (or did not finish) according to expected.tsv."""
+    listed = case.slugs_listed.lstrip(">")
+    try:
+        return float(listed) >= 1.0
+    except ValueError:
+        return False
+
+
+def run_rmc(case: Case, strategy: bool, timeout: float) -> dict:
+    argv = [sys.executable, "-m", "rmc", "synth", str(case.path), "--json"]
+    if case.robotics:
+        argv.append("--robotics-init")
+    if strategy:
+        argv += ["--strategy", os.devnull, "--counterstrategy"]
+    start = time.perf_counter()
+    try:
+        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"status": "timeout", "wall": timeout}
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        return {"status": f"exit {proc.returncode}", "wall": wall, "error": proc.stderr.strip()[-300:]}
+    data = json.loads(proc.stdout)
+    data["wall"] = wall - data.get("check_seconds", 0.0)
+    data["status"] = "ok"
+    return data
+
+
+def run_slugs(case: Case, slugs: str, strategy: bool, timeout: float) -> dict:
+    if case.corpus == "examples":
+        return {"status": "n/a"}
+    argv = [slugs]
+    if case.robotics:
+        argv.append("--sysInitRoboticsSemantics")
+    if strategy:
+        argv.append("--explicitStrategy" if case.expected != "no" else "--counterStrategy")
+    argv.append(str(case.path))
+    if strategy:
+        argv.append(os.devnull)
+    start = time.perf_counter()
+    try:
+        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"status": "timeout", "wall": timeout}
+    wall = time.perf_counter() - start
+    if "RESULT: Specification is realizable." in proc.stderr:
+        return {"status": "ok", "wall": wall, "realizable": True}
+    if "RESULT: Specification is unrealizable." in proc.stderr:
+        return {"status": "ok", "wall": wall, "realizable": False}
+    return {"status": f"exit {proc.returncode}", "wall": wall}
+
+
+def fmt_seconds(r: dict) -> str:
+    if r.get("status") == "timeout":
+        return f">{r['wall']:.0f}"
+    if r.get("status") != "ok":
+        return r.get("status", "-")
+    return f"{r['wall']:.3f}"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--filter", help="only files whose name matches this regular expression")
+    parser.add_argument("--heavy", action="store_true", help="only files on which slugs needs >= 1 s")
+    parser.add_argument("--ci", action="store_true", help="only files marked ci=yes (and the examples)")
+    parser.add_argument("--strategy", action="store_true", help="also extract explicit (counter)strategies")
+    parser.add_argument("--timeout", type=float, default=120.0, help="seconds per process (default 120)")
+    parser.add_argument("--json", metavar="OUT", help="write all measurements as JSON")
+    args = parser.parse_args(argv)
+
+    slugs = os.environ.get("SLUGS")
+    selected = [c for c in cases()
+                if (not args.filter or re.search(args.filter, c.name))
+                and (not args.heavy or heavy(c)) and (not args.ci or c.ci)]
+    if not selected:
+        print("no benchmark files (is ../shared there?)", file=sys.stderr)
+        return 1
+
+    header = f"{'file':<92} {'expected':>8} {'rmc':>5} {'rmc s':>8} {'solve s':>8} {'states':>7} {'peak':>9}"
+    if slugs:
+        header += f" {'slugs s':>8} {'ratio':>6}"
+    print(header)
+    mismatches, ratios, slower = [], [], []
+    for case in selected:
+        r = run_rmc(case, args.strategy, args.timeout)
+        s = run_slugs(case, slugs, args.strategy, args.timeout) if slugs else {}
+        case.results = {"rmc": r, "slugs": s}
+        answer = {True: "yes", False: "no"}.get(r.get("realizable"), "-")
+        if case.expected in ("yes", "no") and r.get("status") == "ok" and answer != case.expected:
+            mismatches.append(case.name)
+        states = r.get("strategy_states", r.get("counterstrategy_states", ""))
+        line = (f"{case.name[:92]:<92} {case.expected or '-':>8} {answer:>5} {fmt_seconds(r):>8} "
+                f"{r.get('seconds', float('nan')):>8.3f} {states!s:>7} {r.get('bdd_nodes_peak', ''):>9}")
+        if slugs:
+            ratio = ""
+            if r.get("status") == "ok" and s.get("status") == "ok":
+                q = r["wall"] / s["wall"]
+                ratios.append((case, q))
+                ratio = f"{q:.2f}"
+                if q > 1.0:
+                    slower.append(case.name)
+            line += f" {fmt_seconds(s):>8} {ratio:>6}"
+        print(line, flush=True)
+
+    if ratios:
+        geo = math.exp(statistics.fmean(math.log(q) for _, q in ratios))
+        heavy_ratios = [q for c, q in ratios if heavy(c)]
+        print(f"\ngeometric mean rmc/slugs (whole processes): {geo:.3f} over {len(ratios)} files")
+        if heavy_ratios:
+            geo_h = math.exp(statistics.fmean(math.log(q) for q in heavy_ratios))
+            print(f"geometric mean on files where slugs needs >= 1 s: {geo_h:.3f} over {len(heavy_ratios)} files")
+        if slower:
+            print(f"rmc slower than slugs on {len(slower)} file(s): " + ", ".join(slower))
+    if args.json:
+        Path(args.json).write_text(json.dumps(
+            [{"file": c.name, "expected": c.expected, **{k: v for k, v in c.results.items()}} for c in selected],
+            indent=2, sort_keys=True))
+    if mismatches:
+        print("\nrealizability differs from expected.tsv: " + ", ".join(mismatches))
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
