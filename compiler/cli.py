@@ -135,22 +135,25 @@ def _load_spec(path: Path, args, *, default_reader: str | None = None):
     suffix = path.suffix
     if suffix == ".rml":
         return _compile(path, args).spec
-    readers = _spec_readers()
-    if suffix not in readers and default_reader is not None:
+    if suffix not in SPEC_READERS and default_reader is not None:
         suffix = default_reader
-    if suffix not in readers:
+    if suffix not in SPEC_READERS:
         raise DiagnosticError(Diagnostic.error(
             "E0504", f"cannot tell the kind of `{path}` from its extension `{suffix or '(none)'}`",
-            help="rmc reads missions (.rml), maps (.rmap), and specs (" + ", ".join(sorted(readers)) + ")"))
-    return readers[suffix](read_source(path, what="specification file"))
+            help="rmc reads missions (.rml), maps (.rmap), and specs (" + ", ".join(sorted(SPEC_READERS)) + ")"))
+    return _spec_reader(suffix)(read_source(path, what="specification file"))
 
 
-def _spec_readers() -> dict[str, Callable]:
-    from .parser.ltl import read_ltl
-    from .parser.slugsin import read_slugsin
-    from .printers.json import read_json
+# spec readers by extension: (module under rmc.compiler, function), imported only when used
+SPEC_READERS = {".slugsin": ("parser.slugsin", "read_slugsin"), ".ltl": ("parser.ltl", "read_ltl"),
+                ".json": ("printers.json", "read_json")}
 
-    return {".slugsin": read_slugsin, ".ltl": read_ltl, ".json": read_json}
+
+def _spec_reader(suffix: str) -> Callable:
+    import importlib
+
+    module, function = SPEC_READERS[suffix]
+    return getattr(importlib.import_module(f"{__package__}.{module}"), function)
 
 
 def _cmd_export(args) -> int:

@@ -84,7 +84,7 @@ def test_export_converts_spec_files(capsys, tmp_path, fmt):
     assert run(capsys, "export", MISSIONS[0], "--format", fmt, "-o", first)[0] == 0
     code, _, err = run(capsys, "export", first, "--format", fmt, "-o", second)
     assert code == 0, err
-    read = cli._spec_readers()[f".{fmt}"]
+    read = cli._spec_reader(f".{fmt}")
     again = read(read_source(second, what="spec"))
     assert again == read(read_source(first, what="spec"))
     if fmt != "slugsin":  # slugsin carries only the bits, not the enumerations

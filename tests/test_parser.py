@@ -16,7 +16,8 @@ from hypothesis import strategies as st
 from rmc.compiler import ast
 from rmc.compiler.diagnostics import DiagnosticError, Source
 from rmc.compiler.format import format_map, format_mission
-from rmc.compiler.parser import _grammar, parse_map, parse_mission
+from rmc.compiler.parser import parse_map, parse_mission
+from rmc.compiler.parser.rml import _grammar
 from rmc.compiler.parser import dump as dump_module
 from rmc.compiler.parser.dump import dump
 from rmc.compiler.parser.errors import diagnose

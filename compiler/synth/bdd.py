@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import dd.cudd as _cudd
+from .cudd import cudd as _cudd
 
 from ..ir import (ENV, SYS, And, Const, Expr, Iff, Implies, Next, Not, Or, Spec, Var)
 

@@ -32,10 +32,7 @@ from typing import Iterable, Sequence
 from ..ir import SECTION_TITLES, And, Const, Eq, Expr, Formula, Iff, Implies, Next, Not, Or, Var
 from .machine import COUNTERSTRATEGY, STRATEGY, Machine
 
-try:
-    from dd import cudd as _dd
-except ImportError:  # pragma: no cover - the pure-Python backend is slower but equivalent
-    from dd import autoref as _dd
+from .cudd import cudd as _dd
 
 LIMIT = 20          # problems kept in a report
 SHOW_NODES = 8      # node indices shown for a strongly connected component
@@ -150,7 +147,7 @@ class _Bdd:
 
     def __init__(self, names: Sequence[str]):
         # CUDD's default cache costs ~10 ms to allocate, a lot for tiny machines; it grows as needed.
-        self.manager = _dd.BDD(initial_cache_size=1 << 12) if _dd.__name__ == "dd.cudd" else _dd.BDD()
+        self.manager = _dd.BDD(initial_cache_size=1 << 12)
         self.index = {name: i for i, name in enumerate(names)}
         self.cur = [f"c{i}" for i in range(len(names))]
         self.nxt = [f"n{i}" for i in range(len(names))]
