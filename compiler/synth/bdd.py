@@ -11,8 +11,9 @@ References
 Every Boolean variable `v` of the spec gets two BDD variables, its current value and its next value,
 adjacent in the initial order (declaration order, as slugs). BDD variables are named by position
 (`v3`, `v3'`), so spec names need no quoting. Safety is kept as a list of clusters per side (a
-conjunctive partition); `cpre` conjoins them one by one and quantifies each next-state variable as
-soon as no later cluster mentions it.
+conjunctive partition), ordered so that many next-state variables can be quantified early; `cpre`
+conjoins them one by one and quantifies each next-state variable as soon as no later cluster
+mentions it. CUDD reorders variables dynamically (group sifting, with a low growth bound).
 """
 
 from __future__ import annotations
@@ -27,6 +28,9 @@ Function = _cudd.Function
 
 # A cluster stops growing once its BDD has this many nodes (see `_cluster`).
 CLUSTER_NODES = 2000
+# CUDD's bound on the growth of the BDD while one variable is sifted (its default is 1.2): lower
+# bounds give shorter reorderings, which on the heavy corpus files pays more than the orders lost.
+REORDER_MAX_GROWTH = 1.05
 
 
 @dataclass
@@ -93,8 +97,12 @@ class Game:
         game.sys_trans = _cluster(bdd, [tr.expr(f.expr) for f in spec.sys_safety], cluster_nodes)
         game.env_goals = [tr.expr(f.expr) for f in spec.env_liveness] or [bdd.true]
         game.sys_goals = [tr.expr(f.expr) for f in spec.sys_liveness] or [bdd.true]
+        game.sys_trans = _quantification_order(bdd, game.sys_trans, set(game.yp))
+        game.env_trans = _quantification_order(bdd, game.env_trans, set(game.xp))
         game._sys_schedule, game._sys_rest = _schedule(bdd, game.sys_trans, set(game.yp))
         game._env_schedule, game._env_rest = _schedule(bdd, game.env_trans, set(game.xp))
+        if reordering:
+            bdd.configure(max_growth=REORDER_MAX_GROWTH)
         return game
 
     # ------------------------------------------------------------------ operators
@@ -172,6 +180,25 @@ def _cluster(bdd: _cudd.BDD, parts: list[Function], limit: int) -> list[Function
     if current is not None:
         clusters.append(current)
     return clusters
+
+
+def _quantification_order(bdd: _cudd.BDD, clusters: list[Function], quantified: set[str]
+                          ) -> list[Function]:
+    """Clusters in the order that quantifies the most variables early (Ranjan et al. 1995, greedy):
+    next comes the cluster with the most variables of `quantified` that no other remaining cluster
+    mentions (ties keep the given order)."""
+    supports = [bdd.support(c) & quantified for c in clusters]
+    remaining = list(range(len(clusters)))
+    order = []
+    while remaining:
+        def private(k: int) -> int:
+            others = set().union(*(supports[o] for o in remaining if o != k))
+            return len(supports[k] - others)
+
+        best = max(remaining, key=private)
+        order.append(best)
+        remaining.remove(best)
+    return [clusters[k] for k in order]
 
 
 def _schedule(bdd: _cudd.BDD, clusters: list[Function], quantified: set[str]
