@@ -170,10 +170,19 @@ def _cmd_export(args) -> int:
 
 def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool) -> tuple[object, dict]:
     """Solve, extract what was asked, check every extracted machine; the result and its JSON fields."""
-    from .synth import synthesize
+    from .synth import MachineTooLarge, synthesize
 
-    result = synthesize(spec, robotics_init=args.robotics_init, strategy=strategy,
-                        counterstrategy=counterstrategy)
+    limits = {"max_states": args.max_states} if getattr(args, "max_states", None) else {}
+    if limits:
+        limits["max_edges"] = 10 * args.max_states
+    try:
+        result = synthesize(spec, robotics_init=args.robotics_init, strategy=strategy,
+                            counterstrategy=counterstrategy, **limits)
+    except MachineTooLarge as big:
+        raise DiagnosticError(Diagnostic.error(
+            "E0803", f"{big}, so it is not written",
+            help="run without --strategy to decide realizability only; raise the limit with "
+                 f"--max-states N (transitions up to 10 N; now {big.max_states:,})")) from None
     fields = {"realizable": result.realizable, "seconds": round(result.seconds, 6),
               "bdd_nodes_peak": result.bdd_nodes_peak}
     for name, machine in (("strategy", result.strategy), ("counterstrategy", result.counterstrategy)):
@@ -293,6 +302,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="extract the explicit strategy (or, with --counterstrategy, the "
                        "counterstrategy) and write it: OUT.json (rmc-strategy JSON), OUT.dot "
                        "(Graphviz), anything else in slugs's text format; `-` for standard output")
+    synth.add_argument("--max-states", type=int, metavar="N",
+                       help="largest explicit machine listed, in states (default 1,000,000; "
+                       "transitions up to 10 N)")
     synth.add_argument("--no-check", action="store_true",
                        help="do not run the independent checker on extracted machines")
     synth.add_argument("--json", action="store_true", help="print one JSON object instead of RESULT")

@@ -466,3 +466,18 @@ def random_enum_specs(draw):
 @given(random_enum_specs(), st.booleans())
 def test_random_enumeration_specs_agree_with_explicit_solver(s, robotics):
     solve_and_check(s, robotics)
+
+
+def test_size_limits_raise_before_listing():
+    from rmc.compiler.synth import MachineTooLarge, synthesize as solve
+
+    spec = read_slugsin("[INPUT]\na\nb\n[OUTPUT]\nc\n[SYS_TRANS]\n! ^ c' a'\n[ENV_LIVENESS]\na\n"
+                        "[SYS_LIVENESS]\nc\n")
+    whole = solve(spec, strategy=True).strategy
+    states, edges = len(whole), sum(len(n.successors) for n in whole.nodes)
+    assert solve(spec, strategy=True, max_states=states, max_edges=edges).strategy is not None
+    with pytest.raises(MachineTooLarge) as info:
+        solve(spec, strategy=True, max_states=states - 1)
+    assert (info.value.states, info.value.edges) == (states, edges)
+    with pytest.raises(MachineTooLarge):
+        solve(spec, strategy=True, max_edges=edges - 1)

@@ -104,3 +104,12 @@ def test_check_reports_realizability(capsys):
     assert code == 0, err
     data = json.loads(out)
     assert data["realizable"] is True and data["seconds"] >= 0 and data["bdd_nodes_peak"] > 0
+
+
+def test_machine_beyond_the_limit_is_a_diagnostic(capsys, files):
+    code, out, err = run(capsys, "synth", files / "yes.slugsin", "--strategy", files / "s.json",
+                         "--max-states", "1")
+    assert code == 1 and "E0803" in err and "--max-states" in err and "Traceback" not in err
+    assert not (files / "s.json").exists()
+    code, _, err = run(capsys, "synth", files / "no.slugsin", "--counterstrategy", "--max-states", "1")
+    assert code == 1 and "E0803" in err and "counterstrategy" in err

@@ -19,10 +19,11 @@ import warnings
 from dataclasses import dataclass, field
 
 from ..ir import Spec
-from .machine import COUNTERSTRATEGY, STRATEGY, Machine, Node
+from .machine import (COUNTERSTRATEGY, MAX_EDGES, MAX_STATES, STRATEGY, Machine, MachineTooLarge,
+                      Node)
 
-__all__ = ["synthesize", "Synthesis", "SymbolicStrategy", "Machine", "Node", "STRATEGY",
-           "COUNTERSTRATEGY"]
+__all__ = ["synthesize", "Synthesis", "SymbolicStrategy", "Machine", "MachineTooLarge", "Node",
+           "STRATEGY", "COUNTERSTRATEGY"]
 
 
 def __getattr__(name: str):
@@ -54,13 +55,16 @@ class Synthesis:
 
 
 def synthesize(spec: Spec, *, robotics_init: bool = False, strategy: bool = False,
-               counterstrategy: bool = False) -> Synthesis:
+               counterstrategy: bool = False, max_states: int = MAX_STATES,
+               max_edges: int = MAX_EDGES) -> Synthesis:
     """Solve the GR(1) game of `spec` (enumerations allowed) and extract what is asked.
 
     `robotics_init` is slugs's `--sysInitRoboticsSemantics`: every state allowed by both initial
     conditions must be winning (default: for every initial input, some initial output).
     With `strategy`, a realizable spec gets an explicit `Machine` of kind "strategy" and its
     `SymbolicStrategy`; with `counterstrategy`, an unrealizable one gets the environment's machine.
+    An explicit machine beyond `max_states` states or `max_edges` transitions raises
+    `MachineTooLarge` (nothing else is lost: solve again without extraction).
     """
     from ..encoding import encode_spec
     from .bdd import Game
@@ -80,14 +84,16 @@ def synthesize(spec: Spec, *, robotics_init: bool = False, strategy: bool = Fals
 
         t2 = time.perf_counter()
         symbolic = SymbolicStrategy(game, solution.Z, solution.rings)
-        machine = extract(symbolic, robotics_init=robotics_init)
+        machine = extract(symbolic, robotics_init=robotics_init, max_states=max_states,
+                          max_edges=max_edges)
         stats["extract_seconds"] = time.perf_counter() - t2
         stats["strategy_states"] = len(machine)
     if not solution.realizable and counterstrategy:
         from .counter import extract_counterstrategy
 
         t2 = time.perf_counter()
-        counter = extract_counterstrategy(game, solution, robotics_init=robotics_init)
+        counter = extract_counterstrategy(game, solution, robotics_init=robotics_init,
+                                          max_states=max_states, max_edges=max_edges)
         stats["counter_seconds"] = time.perf_counter() - t2
         stats["counterstrategy_states"] = len(counter)
     seconds = time.perf_counter() - t0

@@ -19,12 +19,13 @@ environment goal recurs. Each νY starts from the complement of the system's Z (
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 from .bdd import Function, Game
 from .enumerate import models
 from .gr1 import Solution
-from .machine import COUNTERSTRATEGY, Machine, Node
+from .machine import COUNTERSTRATEGY, MAX_EDGES, MAX_STATES, Machine, MachineTooLarge, Node
 
 
 @dataclass
@@ -81,17 +82,21 @@ def env_solve(game: Game, start: Function) -> tuple[Function, list[EnvLevel]]:
         Z = Z_next
 
 
-def extract_counterstrategy(game: Game, solution: Solution, *, robotics_init: bool = False) -> Machine:
-    """The explicit counterstrategy of machine.py, explored from the initial nodes."""
+def extract_counterstrategy(game: Game, solution: Solution, *, robotics_init: bool = False,
+                            max_states: int = MAX_STATES, max_edges: int = MAX_EDGES) -> Machine:
+    """The explicit counterstrategy of machine.py, explored from the initial nodes
+    (`MachineTooLarge` beyond the limits)."""
     bdd = game.bdd
     start = ~solution.Z if solution.complete else bdd.true
     W, levels = env_solve(game, start)
     assert not solution.complete or W == ~solution.Z, "determinacy: the environment wins outside Z"
-    return _Explorer(game, W, levels, robotics_init).run()
+    return _Explorer(game, W, levels, robotics_init, max_states, max_edges).run()
 
 
 class _Explorer:
-    def __init__(self, game: Game, W: Function, levels: list[EnvLevel], robotics_init: bool):
+    def __init__(self, game: Game, W: Function, levels: list[EnvLevel], robotics_init: bool,
+                 max_states: int = MAX_STATES, max_edges: int = MAX_EDGES):
+        self.max_states, self.max_edges = max_states, max_edges
         self.g = game
         self.bdd = game.bdd
         self.W = W
@@ -181,7 +186,7 @@ class _Explorer:
                 if outs != bdd.false else []
         index: dict[tuple, int] = {}
         entries: list[list] = []  # [valuation, rank, successors, env_move]
-        todo: list[int] = []
+        todo: deque[int] = deque()
 
         def node(s: tuple[bool, ...], j: int | None, i: int) -> int:
             s_cube = self.cube(self.cur, s)
@@ -198,8 +203,12 @@ class _Explorer:
 
         initial = tuple(node(s, None, 0) for s in starts)
         n_goals_env = len(g.env_goals)
+        n_edges = 0
         while todo:
-            k = todo.pop(0)
+            if len(entries) > self.max_states or n_edges > self.max_edges:
+                raise MachineTooLarge(COUNTERSTRATEGY, len(entries), n_edges, self.max_states,
+                                      self.max_edges)
+            k = todo.popleft()
             s, (j, i, L), _, _, s_cube = entries[k]
             lev = self.levels[L]
             moves = self.rho_e & s_cube
@@ -229,6 +238,7 @@ class _Explorer:
                     i_next = (i_next + 1) % n_goals_env
                     first = False
                 succ.append(node(x_next + y_next, j, i_next))
+            n_edges += len(succ)
             entries[k][1] = (j, i, r)
             entries[k][2] = tuple(succ)
             entries[k][3] = x_next

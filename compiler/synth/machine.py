@@ -73,3 +73,21 @@ class Machine:
 
     def __len__(self) -> int:
         return len(self.nodes)
+
+
+# Explicit machines beyond these sizes are not listed (their nodes alone would need gigabytes).
+MAX_STATES = 1_000_000
+MAX_EDGES = 10_000_000
+
+
+class MachineTooLarge(Exception):
+    """An explicit machine would exceed `MAX_STATES` states or `MAX_EDGES` transitions.
+
+    `states` and `edges` are the sizes found so far (for a counterstrategy, lower bounds)."""
+
+    def __init__(self, kind: str, states: int, edges: int | None, max_states: int, max_edges: int):
+        self.kind, self.states, self.edges = kind, states, edges
+        self.max_states, self.max_edges = max_states, max_edges
+        size = f"{states:,} states" + (f" and {edges:,} transitions" if edges is not None else "")
+        super().__init__(f"the explicit {kind} has at least {size}, beyond the limit of "
+                         f"{max_states:,} states and {max_edges:,} transitions")

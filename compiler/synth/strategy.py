@@ -21,7 +21,7 @@ import numpy as np
 from .bdd import Function, Game
 from .enumerate import models
 from .gr1 import Rings
-from .machine import STRATEGY, Machine, Node
+from .machine import MAX_EDGES, MAX_STATES, STRATEGY, Machine, MachineTooLarge, Node
 
 
 class SymbolicStrategy:
@@ -141,9 +141,12 @@ def initial_states(strategy: SymbolicStrategy, robotics_init: bool) -> Function:
     return determinize(g.bdd, init, g.y)
 
 
-def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False) -> Machine:
+def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_states: int = MAX_STATES,
+            max_edges: int = MAX_EDGES) -> Machine:
     """The explicit strategy of machine.py: nodes (state, (j,)) reachable from the initial states
-    under `relation(j)`, the goal counter advancing as slugs's."""
+    under `relation(j)`, the goal counter advancing as slugs's.
+
+    The sizes are counted symbolically first: `MachineTooLarge` when they exceed the limits."""
     g = strategy.game
     bdd = g.bdd
     n_goals = len(g.sys_goals)
@@ -175,8 +178,13 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False) -> Machi
             new[k] = new[k] | image
         frontier = [new[k] & ~reach[k] for k in range(n_goals)]
 
-    # list nodes: layer by layer, goal by goal, states in increasing order of their bits
     width = len(current)
+    states = sum(_count(bdd, r, width) for r in reach)
+    edges = sum(_count(bdd, reach[j] & T, 2 * width) for (j, _), T in steps.items())
+    if states > max_states or edges > max_edges:
+        raise MachineTooLarge(STRATEGY, states, edges, max_states, max_edges)
+
+    # list nodes: layer by layer, goal by goal, states in increasing order of their bits
     columns = {v: c for c, v in enumerate(current)}
     words = max(1, (width + 63) // 64)
     keys = []
@@ -222,6 +230,10 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False) -> Machi
                   for n in range(count))
     return Machine(STRATEGY, g.spec, g.inputs, g.outputs, nodes, tuple(range(n_init)),
                    robotics_init=robotics_init)
+
+
+def _count(bdd, u: Function, nvars: int) -> int:
+    return 0 if u == bdd.false else int(round(bdd.count(u, nvars=nvars)))
 
 
 def _sorted_rows(rows: np.ndarray) -> np.ndarray:
