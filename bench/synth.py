@@ -78,18 +78,25 @@ def heavy(case: Case) -> bool:
         return False
 
 
+def timed(argv: list[str], timeout: float):
+    """(completed process or None on timeout, wall seconds) of one whole process."""
+    start = time.perf_counter()
+    try:
+        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return None, timeout
+    return proc, time.perf_counter() - start
+
+
 def run_rmc(case: Case, strategy: bool, timeout: float) -> dict:
     argv = [sys.executable, "-m", "rmc", "synth", str(case.path), "--json"]
     if case.robotics:
         argv.append("--robotics-init")
     if strategy:
         argv += ["--strategy", os.devnull, "--counterstrategy"]
-    start = time.perf_counter()
-    try:
-        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
+    proc, wall = timed(argv, timeout)
+    if proc is None:
         return {"status": "timeout", "wall": timeout}
-    wall = time.perf_counter() - start
     if proc.returncode != 0:
         return {"status": f"exit {proc.returncode}", "wall": wall, "error": proc.stderr.strip()[-300:]}
     data = json.loads(proc.stdout)
@@ -109,12 +116,9 @@ def run_slugs(case: Case, slugs: str, strategy: bool, timeout: float) -> dict:
     argv.append(str(case.path))
     if strategy:
         argv.append(os.devnull)
-    start = time.perf_counter()
-    try:
-        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
+    proc, wall = timed(argv, timeout)
+    if proc is None:
         return {"status": "timeout", "wall": timeout}
-    wall = time.perf_counter() - start
     if "RESULT: Specification is realizable." in proc.stderr:
         return {"status": "ok", "wall": wall, "realizable": True}
     if "RESULT: Specification is unrealizable." in proc.stderr:

@@ -41,6 +41,7 @@ SHOW_BITS = 8       # inputs (or outputs) beyond which only the set bits are sho
 PRIME = "'"
 
 Edge = tuple[int, int, int, int]   # source, target, env goal mask, sys goal mask
+ENV_MASK, SYS_MASK = 2, 3          # positions of the masks in an Edge
 
 
 @dataclass(frozen=True)
@@ -422,25 +423,15 @@ class _Checker:
         self._strategy_liveness(len(m.nodes), edges)
 
     def _strategy_liveness(self, n: int, edges: list[Edge]) -> None:
-        all_env = (1 << len(self.env_goals)) - 1
         for j in range(len(self.sys_goals)):
-            sub = [e for e in edges if not e[3] >> j & 1]
-            comp = _sccs(n, sub)
-            found: dict[int, int] = {}
-            for e in sub:
-                if comp[e[0]] == comp[e[1]]:
-                    found[comp[e[0]]] = found.get(comp[e[0]], 0) | e[2]
-            for c, mask in sorted(found.items()):
-                if mask == all_env:
-                    members = sorted(u for u in range(n) if comp[u] == c)
-                    inside = [e for e in sub if comp[e[0]] == c and comp[e[1]] == c]
-                    cycle = _witness(inside, [[e for e in inside if e[2] >> i & 1][0]
-                                              for i in range(len(self.env_goals))])
-                    self.p.add(f"a cycle satisfies every env goal but never "
-                               f"{self._goal('sys_liveness', j)}: {_cycle_text(cycle)}; its component has "
-                               f"{len(members)} node(s) {_few(members)}, first {self.node(cycle[0])}")
-                    if self.p.full:
-                        raise _Stop
+            sub = [e for e in edges if not e[SYS_MASK] >> j & 1]
+            for comp, c, cycle in _covering_cycles(n, sub, ENV_MASK, len(self.env_goals)):
+                members = sorted(u for u in range(n) if comp[u] == c)
+                self.p.add(f"a cycle satisfies every env goal but never "
+                           f"{self._goal('sys_liveness', j)}: {_cycle_text(cycle)}; its component has "
+                           f"{len(members)} node(s) {_few(members)}, first {self.node(cycle[0])}")
+                if self.p.full:
+                    raise _Stop
 
     # ------------------------------------------------------------------------------ counterstrategies
 
@@ -532,7 +523,7 @@ class _Checker:
 
     def _counter_liveness(self, n: int, edges: list[Edge]) -> None:
         for i in range(len(self.env_goals)):
-            sub = [e for e in edges if not e[2] >> i & 1]
+            sub = [e for e in edges if not e[ENV_MASK] >> i & 1]
             comp = _sccs(n, sub)
             done = set()
             for e in sub:
@@ -545,21 +536,11 @@ class _Checker:
                                f"{_cycle_text(cycle)}; first {self.node(cycle[0])}")
                     if self.p.full:
                         raise _Stop
-        all_sys = (1 << len(self.sys_goals)) - 1
-        comp = _sccs(n, edges)
-        found: dict[int, int] = {}
-        for e in edges:
-            if comp[e[0]] == comp[e[1]]:
-                found[comp[e[0]]] = found.get(comp[e[0]], 0) | e[3]
-        for c, mask in sorted(found.items()):
-            if mask == all_sys:
-                inside = [e for e in edges if comp[e[0]] == c and comp[e[1]] == c]
-                cycle = _witness(inside, [[e for e in inside if e[3] >> j & 1][0]
-                                          for j in range(len(self.sys_goals))])
-                self.p.add(f"a cycle satisfies every sys goal: {_cycle_text(cycle)}; "
-                           f"first {self.node(cycle[0])}")
-                if self.p.full:
-                    raise _Stop
+        for _, _, cycle in _covering_cycles(n, edges, SYS_MASK, len(self.sys_goals)):
+            self.p.add(f"a cycle satisfies every sys goal: {_cycle_text(cycle)}; "
+                       f"first {self.node(cycle[0])}")
+            if self.p.full:
+                raise _Stop
 
     # ------------------------------------------------------------------------------------- helpers
 
@@ -709,6 +690,21 @@ def _sccs(n: int, edges: Sequence[Edge]) -> list[int]:
                         break
                 components += 1
     return comp
+
+
+def _covering_cycles(n: int, edges: Sequence[Edge], field: int, goals: int):
+    """(components, component, witness cycle) for every strongly connected component of `edges`
+    whose internal edges together meet all `goals` goals of mask `field` (ENV_MASK or SYS_MASK)."""
+    comp = _sccs(n, edges)
+    found: dict[int, int] = {}
+    for e in edges:
+        if comp[e[0]] == comp[e[1]]:
+            found[comp[e[0]]] = found.get(comp[e[0]], 0) | e[field]
+    for c, mask in sorted(found.items()):
+        if mask == (1 << goals) - 1:
+            inside = [e for e in edges if comp[e[0]] == c and comp[e[1]] == c]
+            through = [next(e for e in inside if e[field] >> k & 1) for k in range(goals)]
+            yield comp, c, _witness(inside, through)
 
 
 def _witness(inside: Sequence[Edge], through: Sequence[Edge]) -> list[int]:
