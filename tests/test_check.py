@@ -609,7 +609,7 @@ def test_synthesized_benchmarks_pass(shared, path, robotics):
     file = shared / "benchmarks" / path
     spec = read_slugsin(file.read_text(), file.name)
     result = synthesize(spec, robotics_init=robotics, strategy=True, counterstrategy=True)
-    machine = result.strategy or result.counterstrategy
+    machine = result.strategy if result.realizable else result.counterstrategy
     assert machine is not None and len(machine) > 0
     check(machine).raise_if_failed()
 

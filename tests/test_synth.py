@@ -18,6 +18,9 @@ from rmc.compiler.encoding import encode_spec
 from rmc.compiler.ir import (ENV, FALSE, SYS, TRUE, And, Eq, Formula, Iff, Implies, Next, Not, Or, Spec, Var,
                              Variable, evaluate)
 from rmc.compiler.parser.slugsin import read_slugsin
+from rmc.compiler.synth.bdd import Game
+from rmc.compiler.synth.check import check as independent_check
+from rmc.compiler.synth.gr1 import solve
 from rmc.compiler.synth import COUNTERSTRATEGY, STRATEGY, Synthesis, synthesize
 from rmc.compiler.synth.machine import Machine
 
@@ -240,8 +243,13 @@ def solve_and_check(spec: Spec, robotics: bool, expected: bool | None = None) ->
     else:
         assert r.strategy is None and r.symbolic is None and r.counterstrategy is not None
         check_counterstrategy(r.counterstrategy, game, robotics)
+    independent_check(r.strategy if r.realizable else r.counterstrategy).raise_if_failed()
     plain = synthesize(spec, robotics_init=robotics)
     assert plain.realizable == r.realizable and plain.strategy is None and plain.counterstrategy is None
+    game_bdd = Game.build(boolean)
+    recycled = solve(game_bdd, robotics_init=robotics, stop_early=False)
+    textbook = solve(game_bdd, robotics_init=robotics, stop_early=False, recycle=False)
+    assert recycled.Z == textbook.Z and recycled.realizable == textbook.realizable == r.realizable
     return r
 
 

@@ -68,11 +68,12 @@ def initial_ok(game: Game, Z: Function, robotics_init: bool) -> bool:
 
 
 def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
-          stop_early: bool = True) -> Solution:
+          stop_early: bool = True, recycle: bool = True) -> Solution:
     """The system's winning region (Eq. (1) of BJPPS 2012, transition-based as slugs).
 
     With `rings`, keep the Y and X iterates of the last Z iteration (the strategy's memory).
     With `stop_early`, return as soon as Z loses an initial state (`complete` is then False).
+    Without `recycle`, every νX starts from Z (the textbook iteration, for comparison).
     """
     bdd = game.bdd
     prime = game.prime
@@ -91,7 +92,7 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
         pass_rings: list[Rings] = []
         for j, G in enumerate(game.sys_goals):
             goal_reached = G & prime(Z)
-            old = previous[j]
+            old = previous[j] if recycle else None
             Y = false
             Ys = [Y]
             rows: list[list[Function]] = []
