@@ -155,6 +155,7 @@ class _Bdd:
         for c, n in zip(self.cur, self.nxt):
             self.manager.declare(c, n)
         self.manager.configure(reordering=True)
+        self.true_id, self.false_id = int(self.manager.true), int(self.manager.false)
         self.memo: dict[tuple[int, bool], object] = {}
         self.keep: list[Expr] = []   # keeps translated expressions alive so their ids stay unique
 
@@ -212,6 +213,23 @@ class _Bdd:
             else:
                 raise _SpecError(f"unknown expression node {type(node).__name__}")
         return memo[(id(e), False)]
+
+    def holds(self, u, assignment: dict) -> bool:
+        """The value of `u` under `assignment`, which sets every variable of u's support.
+
+        A walk from the root (complemented edges flip the value): far cheaper than `let`, which
+        builds the restricted BDD."""
+        true_id, false_id = self.true_id, self.false_id
+        flip = False
+        while True:
+            key = int(u)
+            if key == true_id:
+                return not flip
+            if key == false_id:
+                return flip
+            if u.negated:
+                flip = not flip
+            u = u.high if assignment[u.var] else u.low
 
     def conj(self, bdds: Iterable):
         acc = self.manager.true
@@ -563,7 +581,7 @@ class _Checker:
         key = (u, target)
         value = self._seen.get(key)
         if value is None:
-            value = self._seen[key] = bdd.let(nx, u) == bdd.true
+            value = self._seen[key] = self.b.holds(u, nx)
         return value
 
     def _cur(self, v: Sequence[bool]) -> dict:
@@ -587,10 +605,11 @@ class _Goals:
     """Liveness goals on edges as bit masks (bit k: goal k holds).
 
     Goals over current bits only are evaluated once per source valuation, goals over next bits
-    only once per target valuation; only goals mixing both cost a substitution per edge.
+    only once per target valuation; only goals mixing both cost an evaluation per edge.
     """
 
     def __init__(self, b: _Bdd, goals: list):
+        self.b = b
         self.bdd = bdd = b.manager
         cur = set(b.cur)
         self.now: list = []
@@ -605,7 +624,7 @@ class _Goals:
 
     def _holds(self, assignment: dict, g) -> bool:
         bdd = self.bdd
-        return g == bdd.true or (g != bdd.false and bdd.let(assignment, g) == bdd.true)
+        return g == bdd.true or (g != bdd.false and self.b.holds(g, assignment))
 
     def at_source(self, v: tuple[bool, ...], cur: dict) -> tuple[int, list]:
         """Mask of the current-state goals and the mixed goals restricted to `v`."""
@@ -634,7 +653,7 @@ class _Goals:
             key = (g, target)
             value = pairs.get(key)
             if value is None:
-                value = pairs[key] = self.bdd.let(nx, g) == self.bdd.true
+                value = pairs[key] = self.b.holds(g, nx)
             if value:
                 mask |= 1 << k
         return mask
