@@ -624,3 +624,22 @@ def test_synthesized_machines_pass(name, robotics):
     assert machines, f"{name}: no machine produced"
     for machine in machines:
         check(machine).raise_if_failed()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_walk_evaluation_equals_restriction(seed):
+    """The checker's BDD walk (complemented edges included) agrees with dd's `let` on random formulas."""
+    from rmc.compiler.synth.check import _Bdd
+
+    rng = random.Random(seed)
+    b = _Bdd([f"b{i}" for i in range(6)])
+    bdd = b.manager
+    u = bdd.true if rng.random() < 0.5 else bdd.false
+    for _ in range(rng.randint(1, 12)):
+        lit = bdd.var(rng.choice(b.cur + b.nxt))
+        lit = ~lit if rng.random() < 0.5 else lit
+        u = {0: u & lit, 1: u | lit, 2: ~(u & lit), 3: u.equiv(lit)}[rng.randrange(4)]
+    for _ in range(8):
+        assignment = {v: rng.random() < 0.5 for v in b.cur + b.nxt}
+        assert b.holds(u, assignment) == (bdd.let(assignment, u) == bdd.true)
