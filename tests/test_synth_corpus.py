@@ -62,7 +62,11 @@ def test_realizability_matches_slugs(shared):
     assert not wrong, "\n".join(wrong)
 
 
-@pytest.mark.parametrize("case", [c for c in CASES if c[3]], ids=_name)
+LISTED = [c for c in CASES if c[3]] or [pytest.param(None, marks=pytest.mark.skip(
+    reason="../shared is not available (a user's clone has none)"))]
+
+
+@pytest.mark.parametrize("case", LISTED, ids=lambda c: _name(c) if c else "no-corpus")
 def test_corpus_machines_pass_the_checker(case):
     path, robotics, expected, _ = case
     result = synthesize(read_slugsin_file(path), robotics_init=robotics, strategy=True, counterstrategy=True)
