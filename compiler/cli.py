@@ -227,10 +227,12 @@ def _cmd_synth(args) -> int:
     elif args.strategy is not None:
         print("note: the specification is unrealizable, so there is no strategy to write; "
               "add --counterstrategy to write the environment's winning strategy", file=sys.stderr)
+    # a machine written to standard output keeps it for itself: the verdict goes to standard error
+    verdict = sys.stderr if args.strategy == "-" and machine is not None else sys.stdout
     if args.json:
-        print(json.dumps(fields, sort_keys=True))
+        print(json.dumps(fields, sort_keys=True), file=verdict)
     else:
-        print(f"RESULT: {'realizable' if result.realizable else 'unrealizable'}")
+        print(f"RESULT: {'realizable' if result.realizable else 'unrealizable'}", file=verdict)
     return EXIT_OK
 
 
@@ -301,7 +303,8 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--strategy", metavar="OUT",
                        help="extract the explicit strategy (or, with --counterstrategy, the "
                        "counterstrategy) and write it: OUT.json (rmc-strategy JSON), OUT.dot "
-                       "(Graphviz), anything else in slugs's text format; `-` for standard output")
+                       "(Graphviz), anything else in slugs's text format; `-` for standard output (the RESULT line or "
+                       "JSON then goes to standard error)")
     synth.add_argument("--max-states", type=int, metavar="N",
                        help="largest explicit machine listed, in states (default 1,000,000; "
                        "transitions up to 10 N)")

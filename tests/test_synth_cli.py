@@ -113,3 +113,9 @@ def test_machine_beyond_the_limit_is_a_diagnostic(capsys, files):
     assert not (files / "s.json").exists()
     code, _, err = run(capsys, "synth", files / "no.slugsin", "--counterstrategy", "--max-states", "1")
     assert code == 1 and "E0803" in err and "counterstrategy" in err
+
+
+def test_machine_on_stdout_moves_the_verdict_to_stderr(capsys, files):
+    code, out, err = run(capsys, "synth", files / "yes.slugsin", "--strategy", "-", "--json")
+    assert code == 0 and out.startswith("State 0 with rank 0")
+    assert json.loads(err.strip().splitlines()[-1])["realizable"] is True
