@@ -303,8 +303,8 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--strategy", metavar="OUT",
                        help="extract the explicit strategy (or, with --counterstrategy, the "
                        "counterstrategy) and write it: OUT.json (rmc-strategy JSON), OUT.dot "
-                       "(Graphviz), anything else in slugs's text format; `-` for standard output (the RESULT line or "
-                       "JSON then goes to standard error)")
+                       "(Graphviz), anything else in slugs's text format; `-` for standard output "
+                       "(the RESULT line or JSON then goes to standard error)")
     synth.add_argument("--max-states", type=int, metavar="N",
                        help="largest explicit machine listed, in states (default 1,000,000; "
                        "transitions up to 10 N)")
