@@ -179,8 +179,11 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_stat
         frontier = [new[k] & ~reach[k] for k in range(n_goals)]
 
     width = len(current)
+    # the transitions taken from the reached states, per (j, k): counted now, listed below
+    taken = {jk: reach[jk[0]] & T for jk, T in steps.items()}
+    taken = {jk: E for jk, E in taken.items() if E != bdd.false}
     states = sum(_count(bdd, r, width) for r in reach)
-    edges = sum(_count(bdd, reach[j] & T, 2 * width) for (j, _), T in steps.items())
+    edges = sum(_count(bdd, E, 2 * width) for E in taken.values())
     if states > max_states or edges > max_edges:
         raise MachineTooLarge(STRATEGY, states, edges, max_states, max_edges)
 
@@ -206,12 +209,7 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_stat
     pair_columns = dict(columns)
     pair_columns.update({v: words * 64 + c for c, v in enumerate(nxt)})
     succ_src, succ_dst = [], []
-    for (j, k), T in steps.items():
-        if reach[j] == bdd.false:
-            continue
-        E = reach[j] & T
-        if E == bdd.false:
-            continue
+    for (j, k), E in taken.items():
         rows = models(bdd, E, pair_columns, 2 * words * 64)
         src = np.concatenate((rows[:, :words], np.full((len(rows), 1), j, dtype=np.uint64)), axis=1)
         dst = np.concatenate((rows[:, words:], np.full((len(rows), 1), k, dtype=np.uint64)), axis=1)
