@@ -171,13 +171,13 @@ def _cmd_export(args) -> int:
 def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool) -> tuple[object, dict]:
     """Solve, extract what was asked, check every extracted machine; the result and its JSON fields."""
     from .synth import MachineTooLarge, synthesize
+    from .synth.machine import MAX_STATES
 
-    limits = {"max_states": args.max_states} if getattr(args, "max_states", None) else {}
-    if limits:
-        limits["max_edges"] = 10 * args.max_states
+    max_states = getattr(args, "max_states", None) or MAX_STATES
     try:
         result = synthesize(spec, robotics_init=args.robotics_init, strategy=strategy,
-                            counterstrategy=counterstrategy, **limits)
+                            counterstrategy=counterstrategy, max_states=max_states,
+                            max_edges=10 * max_states)
     except MachineTooLarge as big:
         raise DiagnosticError(Diagnostic.error(
             "E0803", f"{big}, so it is not written",

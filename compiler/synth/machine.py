@@ -77,7 +77,7 @@ class Machine:
 
 # Explicit machines beyond these sizes are not listed (their nodes alone would need gigabytes).
 MAX_STATES = 1_000_000
-MAX_EDGES = 10_000_000
+MAX_EDGES = 10 * MAX_STATES
 
 
 class MachineTooLarge(Exception):
@@ -85,9 +85,9 @@ class MachineTooLarge(Exception):
 
     `states` and `edges` are the sizes found so far (for a counterstrategy, lower bounds)."""
 
-    def __init__(self, kind: str, states: int, edges: int | None, max_states: int, max_edges: int):
+    def __init__(self, kind: str, states: int, edges: int, max_states: int, max_edges: int):
         self.kind, self.states, self.edges = kind, states, edges
         self.max_states, self.max_edges = max_states, max_edges
-        size = f"{states:,} states" + (f" and {edges:,} transitions" if edges is not None else "")
-        super().__init__(f"the explicit {kind} has at least {size}, beyond the limit of "
+        super().__init__(f"the explicit {kind} has at least {states:,} states and {edges:,} "
+                         f"transitions, beyond the limit of "
                          f"{max_states:,} states and {max_edges:,} transitions")
