@@ -277,11 +277,24 @@ SECTION_TITLES = {
 
 @dataclass(frozen=True, slots=True)
 class RobotMotion:
-    """The motion variables of one robot: completion (env) and activation (sys) enumerations."""
+    """The motion variables of one robot: completion (env) and activation (sys) enumerations, its
+    singleton deadlock input (env, with `dynamic obstacles`) and its deadlock memories (sys, by local
+    slot: see `Motion.slots`; added by the pass `add-deadlock-memory`)."""
 
     name: str
     region: str
     target: str
+    blocked: str | None = None
+    memory: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class PairDeadlock:
+    """The pairwise deadlock input of two robots (Sect. 4.1: x^ij, both blocked near each other)."""
+
+    first: str
+    second: str
+    blocked: str
 
 
 @dataclass(frozen=True, slots=True)
@@ -305,9 +318,31 @@ class Motion:
     actions: tuple[ActionPair, ...] = ()
     regions: tuple[str, ...] = ()
     adjacency: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    pairs: tuple[PairDeadlock, ...] = ()
 
     def adj(self, region: str) -> tuple[str, ...]:
         return dict(self.adjacency)[region]
+
+    def slots(self, region: str) -> tuple[str, ...]:
+        """The targets of a robot's deadlock memory slots while it is in `region`: slot 0 is the
+        region itself, slot k its k-th neighbour (DESIGN.md §6)."""
+        return (region,) + tuple(r for r in self.adj(region) if r != region)
+
+    @property
+    def slot_count(self) -> int:
+        """d = max |Adj(α)|: memories per robot that cover every region's slots (Sect. 4.1)."""
+        return max((len(ns) for _, ns in self.adjacency), default=0)
+
+    def robot(self, name: str) -> RobotMotion:
+        for r in self.robots:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+    @property
+    def deadlock_inputs(self) -> tuple[str, ...]:
+        """All deadlock inputs: singleton ones in robot order, then pairwise ones."""
+        return tuple(r.blocked for r in self.robots if r.blocked) + tuple(p.blocked for p in self.pairs)
 
 
 @dataclass(frozen=True, slots=True)

@@ -28,7 +28,7 @@ from typing import Callable, Iterable
 from . import ast
 from .diagnostics import (Diagnostic, DiagnosticError, Label, Reporter, Source, Span,
                           known_names_help)
-from .ir import (ENV, SYS, FALSE, TRUE, ActionPair, Eq, Expr, Formula, Iff, Implies, Motion, Next,
+from .ir import (ENV, SYS, FALSE, TRUE, ActionPair, Eq, Expr, Formula, Iff, Implies, Motion, Next, PairDeadlock,
                  Provenance, RobotMotion, Spec, Var, Variable, conj, disj, free_vars, neg, nxt,
                  section_problems)
 from ..runtime.workspace import Workspace
@@ -728,8 +728,13 @@ class _Lowerer:
                           for r in regions)
         actions = tuple(ActionPair(name, name, f"{name}.done")
                         for a, owners in self.sym.actions.items() for name in self.prop_names(a, owners))
-        motion = Motion(robots=tuple(RobotMotion(r, f"{r}.region", f"{r}.target") for r in self.sym.robots),
-                        actions=actions, regions=regions, adjacency=adjacency)
+        singleton = {name for name in self.variables if name.endswith(".blocked")}
+        robots = tuple(RobotMotion(r, f"{r}.region", f"{r}.target",
+                                   f"{r}.blocked" if f"{r}.blocked" in singleton else None)
+                       for r in self.sym.robots)
+        pairs = tuple(PairDeadlock(a, b, f"{a}.{b}.blocked") for a, b in combinations(self.sym.robots, 2)
+                      if f"{a}.{b}.blocked" in singleton)
+        motion = Motion(robots=robots, actions=actions, regions=regions, adjacency=adjacency, pairs=pairs)
         return Spec(self.tree_name(), tuple(self.variables.values()),
                     **{k: tuple(v) for k, v in self.sections.items()}, motion=motion)
 

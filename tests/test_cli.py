@@ -45,7 +45,7 @@ def test_check_json(capsys, golden, mission):
     assert code == 0, err
     summary = json.loads(out)
     assert summary["mission"] == mission.stem
-    assert summary["passes"] == ["encode-motion"]
+    assert summary["passes"] == ["encode-motion", "add-deadlock-memory"]
     assert set(summary["formulas"]) == {"env_init", "env_safety", "env_liveness",
                                         "sys_init", "sys_safety", "sys_liveness"}
     assert summary["propositions"]["env"] > 0 and summary["propositions"]["sys"] > 0

@@ -28,10 +28,11 @@ def test_goldens_per_pass(golden, mission):
     spec = load_mission(mission).spec
     golden.check(f"passes/lower/{mission.stem}.ltl", print_ltl(spec))
     seen = []
-    spec, inverses = run_pipeline(spec, default_pipeline(), observer=lambda p, before, after: seen.append(p.name))
-    assert seen == [p.name for p in default_pipeline()] == list(spec.passes)
-    for p in default_pipeline():
-        golden.check(f"passes/{p.name}/{mission.stem}.ltl", print_ltl(spec))
+    spec, inverses = run_pipeline(spec, default_pipeline(),
+                                  observer=lambda p, before, after: seen.append((p.name, after)))
+    assert [name for name, _ in seen] == [p.name for p in default_pipeline()] == list(spec.passes)
+    for name, after in seen:
+        golden.check(f"passes/{name}/{mission.stem}.ltl", print_ltl(after))
     assert validate(spec) == []
 
 

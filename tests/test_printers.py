@@ -20,7 +20,7 @@ from rmc.compiler.diagnostics import DiagnosticError, Source
 from rmc.compiler.encoding import (bit_names, decode, decode_valuation, domain_constraint, encode_expr,
                                    encode_spec, encode_valuation)
 from rmc.compiler.ir import (ENV, FALSE, SECTIONS, SYS, TRUE, ActionPair, And, Eq, Formula, Iff, Implies,
-                             Motion, Next, Not, Or, Provenance, RobotMotion, Spec, Var, Variable, evaluate,
+                             Motion, Next, Not, Or, PairDeadlock, Provenance, RobotMotion, Spec, Var, Variable, evaluate,
                              validate)
 from rmc.compiler.parser.ltl import read_ltl
 from rmc.compiler.parser.slugsin import read_slugsin
@@ -305,10 +305,13 @@ def motions(draw, names):
         return Motion()
     regions = tuple(draw(st.lists(n, max_size=3, unique=True)))
     return Motion(
-        robots=tuple(RobotMotion(*draw(st.tuples(n, n, n))) for _ in range(draw(st.integers(0, 2)))),
+        robots=tuple(RobotMotion(*draw(st.tuples(n, n, n)), draw(st.none() | n),
+                                 tuple(draw(st.lists(n, max_size=3))))
+                     for _ in range(draw(st.integers(0, 2)))),
         actions=tuple(ActionPair(*draw(st.tuples(n, n, n))) for _ in range(draw(st.integers(0, 2)))),
         regions=regions,
-        adjacency=tuple((r, tuple(draw(st.lists(n, max_size=3)))) for r in regions))
+        adjacency=tuple((r, tuple(draw(st.lists(n, max_size=3)))) for r in regions),
+        pairs=tuple(PairDeadlock(*draw(st.tuples(n, n, n))) for _ in range(draw(st.integers(0, 2)))))
 
 
 @st.composite

@@ -91,12 +91,20 @@ def test_bad_input_exit_1(capsys, files):
     assert code == 1 and "E0711" in err
 
 
+# Before revision (Algorithm 1) only example1 is realizable: its robots can always go around each
+# other, while dynamic obstacles can trap a robot in the dead ends of the other two maps.
+REALIZABLE_BEFORE_REVISION = {"example1": True, "garbage_collection": False, "quadrotors": False}
+
+
 @pytest.mark.parametrize("mission", sorted(EXAMPLES.glob("*/*.rml")), ids=lambda p: p.stem)
-def test_missions_synthesize_with_checked_strategies(capsys, mission, tmp_path):
-    code, out, err = run(capsys, "synth", mission, "--json", "--strategy", tmp_path / "s.json")
+def test_missions_synthesize_with_checked_machines(capsys, mission, tmp_path):
+    code, out, err = run(capsys, "synth", mission, "--json", "--strategy", tmp_path / "s.json",
+                         "--counterstrategy")
     assert code == 0, err
     data = json.loads(out)
-    assert data["realizable"] is True and data["strategy_checked"] is True
+    expected = REALIZABLE_BEFORE_REVISION[mission.stem]
+    assert data["realizable"] is expected
+    assert data["strategy_checked" if expected else "counterstrategy_checked"] is True
 
 
 def test_check_reports_realizability(capsys):

@@ -22,7 +22,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 
 from ..diagnostics import Diagnostic, DiagnosticError, Label, Source, Span, known_names_help
 from ..ir import (ENV, FALSE, SYS, TRUE, ActionPair, And, Eq, Expr, Formula, Iff, Implies, Motion,
-                  Next, Not, Or, Provenance, RobotMotion, Spec, Var, Variable, section_problems)
+                  Next, Not, Or, PairDeadlock, Provenance, RobotMotion, Spec, Var, Variable, section_problems)
 
 WRAPPER = {"init": None, "safety": "always", "liveness": "always_eventually"}
 WRAPPER_TEXT = {None: "a formula without `[]`", "always": "`[](...)`", "always_eventually": "`[]<>(...)`"}
@@ -177,18 +177,24 @@ class _Builder:
         self.variables[name] = Variable(name, ENV if item.data == "input" else SYS, domain)
 
     def motion(self, item: Tree) -> Motion:
-        robots, actions, regions, adjacency = [], [], (), []
+        robots, actions, pairs, regions, adjacency = [], [], [], (), []
         for entry in item.children:
-            names = tuple(_name(t) for t in entry.children)
             if entry.data == "robot":
-                robots.append(RobotMotion(*names))
-            elif entry.data == "action":
+                names = [_name(t) for t in entry.children if not isinstance(t, Tree)]
+                extra = {t.data: tuple(_name(c) for c in t.children) for t in entry.children if isinstance(t, Tree)}
+                blocked = extra.get("robot_blocked", (None,))[0]
+                robots.append(RobotMotion(*names, blocked, extra.get("robot_memory", ())))
+                continue
+            names = tuple(_name(t) for t in entry.children)
+            if entry.data == "action":
                 actions.append(ActionPair(*names))
+            elif entry.data == "pair":
+                pairs.append(PairDeadlock(*names))
             elif entry.data == "regions":
                 regions = names
             else:
                 adjacency.append((names[0], names[1:]))
-        return Motion(tuple(robots), tuple(actions), regions, tuple(adjacency))
+        return Motion(tuple(robots), tuple(actions), regions, tuple(adjacency), tuple(pairs))
 
     def formula(self, node: Tree | Token, section: str, kind: str, skeleton: Spec) -> Formula | None:
         wrapper = node.data if isinstance(node, Tree) and node.data in WRAPPER_TEXT else None

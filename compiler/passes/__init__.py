@@ -58,6 +58,7 @@ def translate_back(valuation: Mapping[str, object], inverses: Sequence[Inverse])
 
 
 def default_pipeline() -> tuple[Pass, ...]:
+    from .add_deadlock_memory import AddDeadlockMemory
     from .encode_motion import EncodeMotion
 
-    return (EncodeMotion(),)
+    return (EncodeMotion(), AddDeadlockMemory())

@@ -4,8 +4,10 @@
      "variables": [{"name": str, "owner": "env" | "sys", "domain": null | [str]}],
      "env_init" | "env_safety" | "env_liveness" | "sys_init" | "sys_safety" | "sys_liveness":
          [{"formula": F, "provenance": P}],
-     "motion": {"robots": [{"name", "region", "target"}], "actions": [{"name", "activation", "completion"}],
+     "motion": {"robots": [{"name", "region", "target", "blocked": str | null, "memory": [str]}],
+                "actions": [{"name", "activation", "completion"}], "pairs": [{"first", "second", "blocked"}],
                 "regions": [str], "adjacency": [[region, [region]]]}}
+    (`blocked`, `memory` and `pairs` are optional when reading: null, [] and [] by default)
 
     F = true | false | ["var", name] | ["eq", name, value] | ["not", F] | ["next", F]
       | ["and", F...] | ["or", F...] | ["implies", F, F] | ["iff", F, F]
@@ -33,7 +35,7 @@ from typing import Mapping
 
 from ..diagnostics import Diagnostic, DiagnosticError, Label, Source, Span
 from ..ir import (ENV, SECTIONS, SYS, ActionPair, And, Const, Eq, Expr, Formula, Iff, Implies,
-                  Motion, Next, Not, Or, Provenance, RobotMotion, Spec, Var, Variable)
+                  Motion, Next, Not, Or, PairDeadlock, Provenance, RobotMotion, Spec, Var, Variable)
 
 FORMAT = "rmc-spec"
 VERSION = 1
@@ -91,9 +93,11 @@ def spec_to_json(spec: Spec) -> dict:
         "variables": [{"name": v.name, "owner": v.owner, "domain": None if v.domain is None else list(v.domain)}
                       for v in spec.variables],
         "motion": {
-            "robots": [{"name": r.name, "region": r.region, "target": r.target} for r in m.robots],
+            "robots": [{"name": r.name, "region": r.region, "target": r.target, "blocked": r.blocked,
+                        "memory": list(r.memory)} for r in m.robots],
             "actions": [{"name": a.name, "activation": a.activation, "completion": a.completion}
                         for a in m.actions],
+            "pairs": [{"first": p.first, "second": p.second, "blocked": p.blocked} for p in m.pairs],
             "regions": list(m.regions),
             "adjacency": [[region, list(ns)] for region, ns in m.adjacency],
         },
@@ -279,9 +283,19 @@ def _spec(doc, sources: Mapping[str, Source]) -> Spec:
     m = _obj(doc["motion"], "motion", ("robots", "actions", "regions", "adjacency"))
     _expect(isinstance(m["robots"], list) and isinstance(m["actions"], list) and isinstance(m["adjacency"], list),
             "motion", "lists of robots, actions and adjacency")
-    robots = tuple(RobotMotion(*(_str(_obj(r, f"motion.robots[{i}]", ("name", "region", "target"))[k],
-                                      f"motion.robots[{i}].{k}") for k in ("name", "region", "target")))
-                   for i, r in enumerate(m["robots"]))
+    robots = []
+    for i, r in enumerate(m["robots"]):
+        at = f"motion.robots[{i}]"
+        names = [_str(_obj(r, at, ("name", "region", "target"))[k], f"{at}.{k}") for k in ("name", "region", "target")]
+        blocked = r.get("blocked")
+        robots.append(RobotMotion(*names, None if blocked is None else _str(blocked, f"{at}.blocked"),
+                                  _strs(r.get("memory", []), f"{at}.memory")))
+    pairs = []
+    _expect(isinstance(m.get("pairs", []), list), "motion.pairs", "a list")
+    for i, p in enumerate(m.get("pairs", [])):
+        at = f"motion.pairs[{i}]"
+        keys = ("first", "second", "blocked")
+        pairs.append(PairDeadlock(*(_str(_obj(p, at, keys)[k], f"{at}.{k}") for k in keys)))
     actions = tuple(ActionPair(*(_str(_obj(a, f"motion.actions[{i}]", ("name", "activation", "completion"))[k],
                                       f"motion.actions[{i}].{k}") for k in ("name", "activation", "completion")))
                     for i, a in enumerate(m["actions"]))
@@ -289,7 +303,7 @@ def _spec(doc, sources: Mapping[str, Source]) -> Spec:
     for i, entry in enumerate(m["adjacency"]):
         _expect(isinstance(entry, list) and len(entry) == 2, f"motion.adjacency[{i}]", "[region, [regions]]")
         adjacency.append((_str(entry[0], f"motion.adjacency[{i}][0]"), _strs(entry[1], f"motion.adjacency[{i}][1]")))
-    motion = Motion(robots, actions, _strs(m["regions"], "motion.regions"), tuple(adjacency))
+    motion = Motion(tuple(robots), actions, _strs(m["regions"], "motion.regions"), tuple(adjacency), tuple(pairs))
     sections = {}
     for section in SECTIONS:
         _expect(isinstance(doc[section], list), section, "a list")

@@ -30,7 +30,7 @@ from ..ir import (SECTION_TITLES, And, Const, Eq, Expr, Iff, Implies, Next, Not,
 IDENT = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.@]*(?:-[A-Za-z0-9_.@]+)*")
 KEYWORDS = frozenset({
     "spec", "passes", "input", "output", "motion", "robot", "region", "target", "action",
-    "activation", "completion", "regions", "adjacent", "env", "sys", "init", "safety", "liveness",
+    "activation", "completion", "regions", "adjacent", "blocked", "memory", "pair", "env", "sys", "init", "safety", "liveness",
     "next", "true", "false",
 })
 COMMENT_COLUMN = 48
@@ -130,14 +130,20 @@ def print_ltl(spec: Spec, *, comments: bool = True) -> str:
         domain = "" if v.domain is None else " : {" + _names(v.domain) + "}"
         out.append(f"{kind} {format_name(v.name)}{domain}")
     m = spec.motion
-    if m.robots or m.actions or m.regions or m.adjacency:
+    if m.robots or m.actions or m.pairs or m.regions or m.adjacency:
         out.append("motion:")
         for r in m.robots:
-            out.append(f"  robot {format_name(r.name)} : region {format_name(r.region)}, "
-                       f"target {format_name(r.target)}")
+            line = f"  robot {format_name(r.name)} : region {format_name(r.region)}, target {format_name(r.target)}"
+            if r.blocked is not None:
+                line += f", blocked {format_name(r.blocked)}"
+            if r.memory:
+                line += f", memory {_names(r.memory)}"
+            out.append(line)
         for a in m.actions:
             out.append(f"  action {format_name(a.name)} : activation {format_name(a.activation)}, "
                        f"completion {format_name(a.completion)}")
+        for p in m.pairs:
+            out.append(f"  pair {format_name(p.first)}, {format_name(p.second)} : blocked {format_name(p.blocked)}")
         if m.regions:
             out.append(f"  regions : {_names(m.regions)}")
         for region, neighbours in m.adjacency:

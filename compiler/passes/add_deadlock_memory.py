@@ -1,0 +1,154 @@
+"""Pass `add-deadlock-memory`: deadlock memories and their rules, Eqs. (2)–(5) of Sect. 4.1 (DESIGN.md §6).
+
+Inputs (declared by the lowering): x^i = `R.blocked` (singleton deadlock, with `dynamic obstacles`) and
+x^ij = `Ri.Rj.blocked` (pairwise deadlock). Outputs added here: d = max_α |Adj(α)| memories per robot,
+`R.memory.k`, one per local slot (`Motion.slots`: slot 0 is the robot's own region α, slot k its k-th
+neighbour), so the count does not grow with the map. With θ^i = ¬x^i ∧ ○x^i, θ^ij = ¬x^ij ∧ ○x^ij,
+stay^i_α = π^i_α ∧ ○π^i_α and ψ^i_αβ = stay^i_α ∧ π^i_act,β:
+
+- (2)  □(○π^i_α ∧ ○y^i_k ⇒ ¬○π^i_act,α ∧ ¬○π^i_act,β)       β the target of slot k in α: while the
+       memory is set the robot may head neither for β nor stay (it reacts in the step that sets it);
+       slots beyond |Adj(α)| are off in α: □(○π^i_α ⇒ ¬○y^i_k);
+- (3)  □(θ^i ∧ ψ^i_αβ ⇒ ○y^i_k)   set on a rising edge;   □(y^i_k ⇒ (stay^i ⇔ ○y^i_k))   held while
+       the robot stays in α, cleared when it leaves;
+- (4)  □(θ^ij ⇒ ∨_{t∈{i,j}} ∧_{α,β} (ψ^t_αβ ⇒ ○y^t_k))     at least one of the two robots remembers;
+- (5)  □(¬y^i_k ∧ ¬θ^i ∧ ∧_j ¬θ^ij ⇒ ¬○y^i_k)               memories are set on rising edges only;
+- sys init: every memory false (the lowering makes every x false initially).
+
+Environment side: pairwise deadlock only when the two robots are in the same or adjacent regions,
+□(○x^ij ⇒ ∨_α ○π^i_α ∧ ∨_{β∈Adj(α)} ○π^j_β); at most one deadlock input true at a time (as the
+authors' encoding); and deadlocks are not permanent, □◇¬x for every x.
+
+A mission without deadlock inputs (deadlock resolution off) passes through unchanged.
+
+>>> from rmc.compiler.ir import Spec, Variable, Motion, RobotMotion, ENV, SYS
+>>> regions = ("a", "b")
+>>> spec = Spec("tiny", (Variable("r.region", ENV, regions), Variable("r.blocked", ENV),
+...                      Variable("r.target", SYS, regions)),
+...             motion=Motion(robots=(RobotMotion("r", "r.region", "r.target", "r.blocked"),),
+...                           regions=regions, adjacency=(("a", ("a", "b")), ("b", ("a", "b")))))
+>>> out, inverse = AddDeadlockMemory().apply(spec)
+>>> out.motion.robots[0].memory, inverse.hidden
+(('r.memory.0', 'r.memory.1'), ('r.memory.0', 'r.memory.1'))
+>>> {k: v for k, v in out.formula_count().items() if v}
+{'env_liveness': 1, 'sys_init': 2, 'sys_safety': 12}
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from itertools import combinations
+
+from ..ir import (SYS, And, Eq, Expr, Formula, Iff, Implies, Motion, Next, Not, Provenance,
+                  RobotMotion, Spec, Var, Variable, conj, disj)
+from . import Inverse
+
+NAME = "add-deadlock-memory"
+
+
+def memory_names(robot: str, d: int) -> tuple[str, ...]:
+    return tuple(f"{robot}.memory.{k}" for k in range(d))
+
+
+def rising(x: str) -> Expr:
+    """θ = ¬x ∧ ○x: the rising edge of a deadlock input."""
+    return And((Not(Var(x)), Next(Var(x))))
+
+
+def stay(m: Motion, robot: RobotMotion, alpha: str | None = None) -> Expr:
+    """The robot is in α now and next (any α when None)."""
+    regions = m.regions if alpha is None else (alpha,)
+    return disj(And((Eq(robot.region, a), Next(Eq(robot.region, a)))) for a in regions)
+
+
+def blocked_transitions(m: Motion, robot: RobotMotion) -> list[tuple[str, str, int]]:
+    """Every (α, β, k): the robot in α heading for β, which is slot k of α."""
+    return [(alpha, beta, k) for alpha in m.regions for k, beta in enumerate(m.slots(alpha))]
+
+
+def remembers(m: Motion, robot: RobotMotion) -> Expr:
+    """∧_{α,β} (ψ_αβ ⇒ ○y_k): whatever transition the robot is stuck on, it sets that slot."""
+    return conj(Implies(And((Eq(robot.region, alpha), Next(Eq(robot.region, alpha)), Eq(robot.target, beta))),
+                        Next(Var(robot.memory[k])))
+                for alpha, beta, k in blocked_transitions(m, robot))
+
+
+@dataclass(frozen=True, slots=True)
+class AddDeadlockMemory:
+    name: str = NAME
+
+    def apply(self, spec: Spec) -> tuple[Spec, Inverse]:
+        m = spec.motion
+        if not m.deadlock_inputs:
+            return replace(spec, passes=spec.passes + (self.name,)), Inverse(self.name)
+        d = m.slot_count
+        robots = tuple(replace(r, memory=memory_names(r.name, d)) for r in m.robots)
+        m = replace(m, robots=robots)
+        new_vars = [Variable(y, SYS) for r in robots for y in r.memory]
+
+        def prov(note: str) -> Provenance:
+            return Provenance(None, self.name, note)
+
+        env_safety: list[Formula] = []
+        env_liveness: list[Formula] = []
+        sys_safety: list[Formula] = []
+        sys_init = [Formula(Not(Var(y)), prov("no deadlock remembered initially (Sect. 4.1)"))
+                    for r in robots for y in r.memory]
+
+        for r in robots:
+            for alpha in m.regions:
+                slots = m.slots(alpha)
+                for k in range(d):
+                    y = r.memory[k]
+                    here = Next(Eq(r.region, alpha))
+                    if k >= len(slots):
+                        sys_safety.append(Formula(Implies(here, Not(Next(Var(y)))),
+                                                  prov(f"{y} is not used in {alpha}")))
+                        continue
+                    beta = slots[k]
+                    banned = (alpha,) if beta == alpha else (alpha, beta)
+                    sys_safety.append(Formula(
+                        Implies(And((here, Next(Var(y)))), conj(Not(Next(Eq(r.target, b))) for b in banned)),
+                        prov(f"{r.name} blocked in {alpha} " + (f"while staying leaves {alpha}" if beta == alpha
+                             else f"toward {beta} heads elsewhere") + " (Eq. 2)")))
+            if r.blocked is not None:
+                for alpha, beta, k in blocked_transitions(m, r):
+                    sys_safety.append(Formula(
+                        Implies(And((rising(r.blocked), Eq(r.region, alpha), Next(Eq(r.region, alpha)),
+                                     Eq(r.target, beta))), Next(Var(r.memory[k]))),
+                        prov(f"{r.name} remembers being blocked in {alpha} toward {beta} (Eq. 3)")))
+            for y in r.memory:
+                sys_safety.append(Formula(Implies(Var(y), Iff(stay(m, r), Next(Var(y)))),
+                                          prov(f"{y} holds while {r.name} stays, clears when it leaves (Eq. 3)")))
+
+        for p in m.pairs:
+            a, b = m.robot(p.first), m.robot(p.second)
+            sys_safety.append(Formula(
+                Implies(rising(p.blocked), disj((remembers(m, a), remembers(m, b)))),
+                prov(f"one of {a.name}, {b.name} remembers their pairwise deadlock (Eq. 4)")))
+
+        for r in robots:
+            edges = [rising(r.blocked)] if r.blocked is not None else []
+            edges += [rising(p.blocked) for p in m.pairs if r.name in (p.first, p.second)]
+            for y in r.memory:
+                sys_safety.append(Formula(
+                    Implies(conj([Not(Var(y))] + [Not(e) for e in edges]), Not(Next(Var(y)))),
+                    prov(f"{y} is set only when {r.name} becomes blocked (Eq. 5)")))
+
+        for p in m.pairs:
+            a, b = m.robot(p.first), m.robot(p.second)
+            near = disj(And((Next(Eq(a.region, alpha)), disj(Next(Eq(b.region, beta)) for beta in m.adj(alpha))))
+                        for alpha in m.regions)
+            env_safety.append(Formula(Implies(Next(Var(p.blocked)), near),
+                                      prov(f"{a.name} and {b.name} block each other only in the same or "
+                                           "adjacent regions (Sect. 4.1)")))
+        for x1, x2 in combinations(m.deadlock_inputs, 2):
+            env_safety.append(Formula(Not(And((Next(Var(x1)), Next(Var(x2))))),
+                                      prov(f"{x1} and {x2} are not both true (one deadlock at a time)")))
+        for x in m.deadlock_inputs:
+            env_liveness.append(Formula(Not(Var(x)), prov(f"{x} is not permanent (Sect. 4.1)")))
+
+        out = spec.with_variables(new_vars).with_added(
+            env_safety=env_safety, env_liveness=env_liveness, sys_init=sys_init, sys_safety=sys_safety)
+        out = replace(out, motion=m, passes=out.passes + (self.name,))
+        return out, Inverse(self.name, hidden=tuple(v.name for v in new_vars))
