@@ -54,10 +54,55 @@ def _print_diagnostics(diagnostics: Sequence[Diagnostic]) -> None:
 def _compile(path: Path, args):
     from .driver import compile_spec
     from .lower import LowerOptions
+    from .passes import default_pipeline
 
-    compiled = compile_spec(path, LowerOptions(deadlock_resolution=not args.no_deadlock_resolution))
+    baseline = getattr(args, "baseline", None)
+    obstacles = getattr(args, "obstacles", None)
+    if obstacles is not None and baseline is None:
+        raise _UsageError("--obstacles models dynamic obstacles explicitly, which only the separation "
+                          "baseline does\n  = help: add `--baseline separation`")
+    if obstacles is not None and obstacles < 0:
+        raise _UsageError(f"--obstacles takes a count of dynamic obstacles, not {obstacles}")
+    if baseline is not None and args.no_deadlock_resolution:
+        raise _UsageError("--baseline separation already runs without deadlock resolution; drop "
+                          "--no-deadlock-resolution")
+    options = LowerOptions(deadlock_resolution=not args.no_deadlock_resolution and baseline is None)
+    compiled = compile_spec(path, options, passes=default_pipeline(baseline, obstacles or 0))
     _print_diagnostics(compiled.warnings)
     return compiled
+
+
+def _progress(args):
+    """A progress callback for long work: a spinner on an interactive standard error, else silent."""
+    if args.json or not sys.stderr.isatty():
+        return None, None
+    console = _console(sys.stderr)
+    status = console.status("synthesizing")
+    status.start()
+    return status, (lambda message: status.update(message))
+
+
+def _revise(compiled, args):
+    """Algorithm 1 on a compiled mission, with a spinner; the revision and the check fields."""
+    from .explain import sentence
+    from .revise import DEFAULT_MAX_ITERATIONS, revise
+
+    status, progress = _progress(args)
+    try:
+        revision = revise(compiled.spec, robotics_init=args.robotics_init,
+                          max_iterations=getattr(args, "max_iterations", None) or DEFAULT_MAX_ITERATIONS,
+                          progress=progress, describe=sentence)
+    finally:
+        if status is not None:
+            status.stop()
+    result = revision.synthesis
+    fields = {"realizable": revision.realizable, "realizable_before_revision": revision.realizable_before,
+              "revisions": len(revision.assumptions), "iterations": revision.iterations,
+              "seconds": round(result.seconds, 6), "bdd_nodes_peak": result.bdd_nodes_peak,
+              "revision_seconds": round(revision.seconds, 6)}
+    if revision.problem is not None:
+        fields["problem"] = revision.problem.render()
+    return revision, fields
 
 
 def _emit(summary: dict, args, render: Callable) -> int:
@@ -77,8 +122,42 @@ def _cmd_check(args) -> int:
         return _check_map(path, args)
     compiled = _compile(path, args)
     summary = _summary(compiled)
-    summary.update(_synthesize(compiled.spec, args, strategy=False, counterstrategy=False)[1])
+    if compiled.spec.motion.deadlock_inputs and not args.no_revision:
+        revision, fields = _revise(compiled, args)
+        summary.update(fields)
+        from .explain import sentence
+
+        summary["revision_sentences"] = [sentence(a) for a in revision.assumptions]
+    else:
+        fields = _synthesize(compiled.spec, args, strategy=False, counterstrategy=False)[1]
+        summary.update(fields, realizable_before_revision=fields["realizable"], revisions=0, iterations=0)
     return _emit(summary, args, report.render_check)
+
+
+def _cmd_explain(args) -> int:
+    from . import report
+    from .explain import revision_summary
+
+    path = Path(args.file)
+    compiled = _compile(path, args)
+    revision, fields = _revise(compiled, args)
+    summary = {"mission": compiled.mission.name, "file": compiled.mission.path,
+               **revision_summary(revision, compiled.spec),
+               "seconds": fields["seconds"], "memory_propositions": _memory_count(compiled.spec)}
+    if args.figure:
+        from .figure import draw_revisions
+
+        draw_revisions(compiled.mission.workspace, revision, compiled.spec, args.figure)
+        summary["figure"] = args.figure
+    _emit(summary, args, report.render_explain)
+    if revision.problem is not None:
+        _print_diagnostics([revision.problem])
+        return EXIT_USER
+    return EXIT_OK
+
+
+def _memory_count(spec) -> int:
+    return sum(len(r.memory) for r in spec.motion.robots)
 
 
 def _check_map(path: Path, args) -> int:
@@ -118,7 +197,9 @@ def _summary(compiled) -> dict:
         "actions": list(m.actions),
         "dynamic_obstacles": m.dynamic_obstacles,
         "variables": sides,
-        "propositions": {"env": sides["env"]["bits"], "sys": sides["sys"]["bits"]},
+        "propositions": {"env": sides["env"]["bits"], "sys": sides["sys"]["bits"],
+                         "total": sides["env"]["bits"] + sides["sys"]["bits"]},
+        "memory_propositions": _memory_count(spec),
         "formulas": spec.formula_count(),
         "passes": list(spec.passes),
         "warnings": [d.render() for d in compiled.warnings],
@@ -272,11 +353,29 @@ def build_parser() -> argparse.ArgumentParser:
                            "passes and print a summary. A .rmap file is checked on its own.")
     check.add_argument("file", help="a mission (.rml) or map (.rmap) file")
     check.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    check.add_argument("--no-deadlock-resolution", action="store_true",
-                       help="declare no deadlock inputs (the paper's planner without resolution)")
+    _mission_options(check)
     check.add_argument("--robotics-init", action="store_true",
                        help="decide realizability with slugs's --sysInitRoboticsSemantics")
+    check.add_argument("--no-revision", action="store_true",
+                       help="decide realizability only, without mining deadlock assumptions")
+    check.add_argument("--max-iterations", type=int, metavar="N", help=argparse.SUPPRESS)
     check.set_defaults(run=_cmd_check)
+
+    explain = sub.add_parser("explain", help="mine and explain the deadlock assumptions a mission needs",
+                             description="Run the revision of Sect. 4.2 (Algorithm 1) on a mission: when "
+                             "it is unrealizable because dynamic obstacles or other robots could trap "
+                             "the robots, find the promises the environment must keep, check them and "
+                             "say them in English. Exits 1 when no revision makes the mission realizable.")
+    explain.add_argument("file", help="a mission (.rml)")
+    explain.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    explain.add_argument("--figure", metavar="OUT", help="draw the map with one marker per transition "
+                         "(green: deadlock allowed, yellow: not repeatedly, red: not allowed) to OUT.png or OUT.svg")
+    explain.add_argument("--robotics-init", action="store_true",
+                         help="slugs's --sysInitRoboticsSemantics for every synthesis")
+    explain.add_argument("--max-iterations", type=int, metavar="N",
+                         help="stop after N rounds of mining (default 20)")
+    _mission_options(explain)
+    explain.set_defaults(run=_cmd_explain)
 
     export = sub.add_parser("export", help="print the GR(1) specification in a given format",
                             description="Print the specification of a mission after the passes, or "
@@ -285,8 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--format", "-f", required=True, choices=("ltl", "slugsin", "json"),
                         help="output format")
     export.add_argument("-o", "--output", help="write to this file instead of standard output")
-    export.add_argument("--no-deadlock-resolution", action="store_true",
-                        help="declare no deadlock inputs")
+    _mission_options(export)
     export.set_defaults(run=_cmd_export)
 
     synth = sub.add_parser("synth", help="decide realizability of a GR(1) spec and extract strategies",
@@ -323,6 +421,17 @@ def build_parser() -> argparse.ArgumentParser:
     mode.add_argument("--write", "-w", action="store_true", help="rewrite the files in place")
     fmt.set_defaults(run=_cmd_fmt)
     return parser
+
+
+def _mission_options(p: argparse.ArgumentParser) -> None:
+    from .passes import BASELINES
+
+    p.add_argument("--no-deadlock-resolution", action="store_true",
+                   help="declare no deadlock inputs (the paper's local planner without resolution, Fig. 1b)")
+    p.add_argument("--baseline", choices=BASELINES,
+                   help="build the baseline of Fig. 1a instead: no local planner, agents never share a region")
+    p.add_argument("--obstacles", type=int, metavar="K",
+                   help="with --baseline separation: model K dynamic obstacles explicitly")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

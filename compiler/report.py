@@ -47,7 +47,48 @@ def render_check(console: Console, s: dict) -> None:
     for section, count in s["formulas"].items():
         formulas.add_row(SECTION_TITLES[section], str(count))
     console.print(formulas)
+    if s.get("memory_propositions"):
+        console.print(f"deadlock memories: {s['memory_propositions']} propositions "
+                      f"(of {s['propositions']['total']} Boolean variables)")
     if "realizable" in s:
-        verdict = "[bold green]realizable[/]" if s["realizable"] else "[bold red]unrealizable[/]"
-        console.print(f"{verdict} (GR(1) synthesis in {s['seconds']:.2f} s, "
+        console.print(_verdict(s) + f" (GR(1) synthesis in {s['seconds']:.2f} s, "
                       f"{s['bdd_nodes_peak']:,} BDD nodes at peak)")
+    sentences = s.get("revision_sentences") or []
+    if sentences:
+        console.print(f"mined {_count(len(sentences), 'deadlock assumption')} "
+                      f"(run `rmc explain {s['file']}` for the table and the map):")
+        for text in sentences:
+            console.print(f"  - {text}")
+    if s.get("problem"):
+        console.print(s["problem"])
+
+
+def _verdict(s: dict) -> str:
+    after = "[bold green]realizable[/]" if s["realizable"] else "[bold red]unrealizable[/]"
+    before = s.get("realizable_before_revision", s["realizable"])
+    if before == s["realizable"]:
+        return after
+    n = s["revisions"] if isinstance(s["revisions"], int) else len(s["revisions"])
+    return (f"[bold red]unrealizable[/] as written, {after} with {_count(n, 'mined assumption')} "
+            f"after {_count(s['iterations'], 'iteration')}")
+
+
+COLOURS = {"never": ("red", "not allowed"), "again": ("yellow", "not repeatedly")}
+
+
+def render_explain(console: Console, s: dict) -> None:
+    console.print(f"[bold]mission[/bold] {s['mission']}  ({s['file']})")
+    console.print(_verdict(s) + f"; {s['memory_propositions']} deadlock memory propositions; "
+                  f"revision took {s['revision_seconds']:.1f} s")
+    if not s["revisions"]:
+        if s["realizable"]:
+            console.print("no assumption about deadlock is needed: the robots can get out of every deadlock")
+        return
+    table = Table("#", "deadlock", "the environment must promise", "protects", title="Mined assumptions",
+                  title_justify="left")
+    for i, r in enumerate(s["revisions"], 1):
+        colour, what = COLOURS[r["kind"]]
+        table.add_row(str(i), f"[{colour}]{what}[/]", r["text"], "\n".join(r["protects"]))
+    console.print(table)
+    if s.get("figure"):
+        console.print(f"map with the transitions coloured: {s['figure']}")

@@ -29,19 +29,20 @@ def run(capsys, *argv):
 
 
 def test_examples_exist():
-    assert [p.parent.name for p in MISSIONS] == ["example1", "garbage_collection", "quadrotors"]
+    assert [p.parent.name for p in MISSIONS] == ["example1", "garbage_collection", "quadrotors", "ring5"]
 
 
 @pytest.mark.parametrize("mission", MISSIONS, ids=lambda p: p.stem)
 def test_check_summary(capsys, mission):
-    code, out, err = run(capsys, "check", mission)
+    code, out, err = run(capsys, "check", mission, "--no-revision")
     assert code == 0, err
     assert "Robots" in out and "Adjacency" in out and "Variables" in out and "encode-motion" in out
 
 
 @pytest.mark.parametrize("mission", MISSIONS, ids=lambda p: p.stem)
 def test_check_json(capsys, golden, mission):
-    code, out, err = run(capsys, "check", mission, "--json")
+    # revision is covered by test_revise.py; here the summary before it
+    code, out, err = run(capsys, "check", mission, "--json", "--no-revision")
     assert code == 0, err
     summary = json.loads(out)
     assert summary["mission"] == mission.stem

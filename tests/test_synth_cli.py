@@ -93,7 +93,7 @@ def test_bad_input_exit_1(capsys, files):
 
 # Before revision (Algorithm 1) only example1 is realizable: its robots can always go around each
 # other, while dynamic obstacles can trap a robot in the dead ends of the other two maps.
-REALIZABLE_BEFORE_REVISION = {"example1": True, "garbage_collection": False, "quadrotors": False}
+REALIZABLE_BEFORE_REVISION = {"example1": True, "garbage_collection": False, "quadrotors": False, "ring5": False}
 
 
 @pytest.mark.parametrize("mission", sorted(EXAMPLES.glob("*/*.rml")), ids=lambda p: p.stem)

@@ -57,8 +57,18 @@ def translate_back(valuation: Mapping[str, object], inverses: Sequence[Inverse])
     return out
 
 
-def default_pipeline() -> tuple[Pass, ...]:
+BASELINES = ("separation",)
+
+
+def default_pipeline(baseline: str | None = None, obstacles: int = 0) -> tuple[Pass, ...]:
+    """`encode-motion` then `add-deadlock-memory`; with `baseline="separation"`, `encode-motion` then
+    `separate` with `obstacles` modelled dynamic obstacles (Fig. 1a; lower without deadlock inputs)."""
     from .add_deadlock_memory import AddDeadlockMemory
     from .encode_motion import EncodeMotion
 
-    return (EncodeMotion(), AddDeadlockMemory())
+    if baseline is None:
+        return (EncodeMotion(), AddDeadlockMemory())
+    assert baseline in BASELINES, baseline
+    from .separate import Separate
+
+    return (EncodeMotion(), Separate(obstacles))

@@ -1,0 +1,121 @@
+"""Does a candidate assumption falsify the environment? Checked with z3 (Sect. 4.2, Algorithm 1 line 6).
+
+The paper keeps a mined conjunct when it is satisfiable together with the environment's safety. rmc
+asks for more: the conjunct must leave the environment a move wherever it had one,
+
+    ∀s. (∃s'. ρe(s, s')) ⇒ (∃s'. ρe(s, s') ∧ c(s, s')),
+
+over every state s (inputs and outputs) and next inputs s', with ρe the environment's safety so far,
+and the environment's initial condition must stay satisfiable. A candidate that fails would let the
+system win by making the environment unable to move, which is no promise a user can keep. Both
+questions go to z3 over the Boolean encoding of the spec (`encoding.encode_spec`). z3 enters the
+project only here.
+
+>>> from rmc.compiler.ir import Spec, Variable, Formula, Var, Next, Not, Implies, ENV, SYS
+>>> s = Spec("s", (Variable("x", ENV), Variable("y", SYS)),
+...          env_safety=(Formula(Implies(Var("y"), Next(Var("x")))),))
+>>> keeps_environment_moving(s, Not(Next(Var("x")))).ok
+False
+>>> keeps_environment_moving(s, Implies(Not(Var("y")), Not(Next(Var("x"))))).ok
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .encoding import encode_expr, encode_spec
+from .ir import And, Const, Expr, Iff, Implies, Next, Not, Or, Spec, Var
+
+
+@dataclass(frozen=True)
+class Verdict:
+    ok: bool
+    reason: str = ""
+    witness: dict | None = None   # a state (bits) where the environment would be stuck
+
+
+def _translate(expr: Expr, current: dict, following: dict, z3):
+    def go(e: Expr, primed: bool):
+        if isinstance(e, Const):
+            return z3.BoolVal(e.value)
+        if isinstance(e, Var):
+            return (following if primed else current)[e.name]
+        if isinstance(e, Not):
+            return z3.Not(go(e.arg, primed))
+        if isinstance(e, And):
+            return z3.And([go(a, primed) for a in e.args]) if e.args else z3.BoolVal(True)
+        if isinstance(e, Or):
+            return z3.Or([go(a, primed) for a in e.args]) if e.args else z3.BoolVal(False)
+        if isinstance(e, Implies):
+            return z3.Implies(go(e.lhs, primed), go(e.rhs, primed))
+        if isinstance(e, Iff):
+            return go(e.lhs, primed) == go(e.rhs, primed)
+        if isinstance(e, Next):
+            assert not primed, "next nested twice"
+            return go(e.arg, True)
+        raise AssertionError(f"not a Boolean expression: {e!r}")
+
+    return go(expr, False)
+
+
+def keeps_environment_moving(spec: Spec, candidate: Expr, timeout_ms: int = 60_000) -> Verdict:
+    """Whether conjoining `candidate` (an env safety formula of `spec`) keeps the environment able
+    to move in every state where it could, and its initial condition satisfiable."""
+    import z3
+
+    boolean = encode_spec(spec)
+    cand = encode_expr(candidate, spec)
+    inputs = [v.name for v in boolean.inputs]
+    current = {v.name: z3.Bool(v.name) for v in boolean.variables}
+    moved_a = {x: z3.Bool(f"{x}'a") for x in inputs}
+    moved_b = {x: z3.Bool(f"{x}'b") for x in inputs}
+
+    def rho(nxt: dict, extra: Expr | None = None):
+        parts = [_translate(f.expr, current, nxt, z3) for f in boolean.env_safety]
+        if extra is not None:
+            parts.append(_translate(extra, current, nxt, z3))
+        return z3.And(parts) if parts else z3.BoolVal(True)
+
+    init = [_translate(f.expr, current, {}, z3) for f in boolean.env_init]
+    solver = z3.Solver()
+    solver.set("timeout", timeout_ms)
+    solver.add(*init)
+    if solver.check() != z3.sat:
+        return Verdict(False, "the environment's initial condition is unsatisfiable")
+
+    # A counterexample: a state with some move under ρe but none under ρe ∧ candidate.
+    solver = z3.Solver()
+    solver.set("timeout", timeout_ms)
+    solver.add(rho(moved_a))
+    solver.add(z3.ForAll(list(moved_b.values()), z3.Not(rho(moved_b, cand))))
+    answer = solver.check()
+    if answer == z3.unsat:
+        return Verdict(True)
+    if answer == z3.unknown:
+        return Verdict(False, f"z3 could not decide ({solver.reason_unknown()})")
+    model = solver.model()
+    witness = {name: bool(z3.is_true(model.eval(v, model_completion=True))) for name, v in current.items()}
+    return Verdict(False, "it leaves the environment no legal move in some state", witness)
+
+
+def implies(spec: Spec, a: Expr, b: Expr, timeout_ms: int = 60_000) -> bool:
+    """Whether `a` implies `b` for every current and next valuation of `spec`'s variables (within
+    their domains). Used to compare sets of assumptions: the weaker one is implied by the other."""
+    import z3
+
+    from .encoding import domain_constraint
+
+    boolean = encode_spec(spec)
+    current = {v.name: z3.Bool(v.name) for v in boolean.variables}
+    following = {v.name: z3.Bool(v.name + "'") for v in boolean.variables}
+    domains = [d for v in spec.variables if (d := domain_constraint(v)) is not None]
+    solver = z3.Solver()
+    solver.set("timeout", timeout_ms)
+    for d in domains:   # already over the bits
+        solver.add(_translate(d, current, following, z3), _translate(Next(d), current, following, z3))
+    solver.add(_translate(encode_expr(a, spec), current, following, z3))
+    solver.add(z3.Not(_translate(encode_expr(b, spec), current, following, z3)))
+    answer = solver.check()
+    assert answer != z3.unknown, f"z3 could not decide an implication: {solver.reason_unknown()}"
+    return answer == z3.unsat

@@ -1,0 +1,112 @@
+"""Mined assumptions in the user's words (Sect. 4.2: "Deadlock should not occur when robot 1 is in the
+Hall moving toward the Living Room"), the sentences they protect, and the colour of every transition of
+the map (Fig. 3a: green = deadlock allowed, yellow = allowed but not repeatedly, red = not allowed).
+
+>>> from rmc.compiler.revise import Assumption, MotionState, NEVER
+>>> a = Assumption(NEVER, "nao1.blocked", (MotionState("nao1", "hall", "living_room"),))
+>>> sentence(a)
+'Deadlock should not occur when nao1 is in the hall moving toward the living room.'
+"""
+
+from __future__ import annotations
+
+import re
+from .ir import Spec
+from .revise import AGAIN, NEVER, Assumption, MotionState, Revision
+
+GREEN, YELLOW, RED = "green", "yellow", "red"
+
+
+def place(name: str) -> str:
+    """A region name as a place in a sentence: `living_room` → "the living room", `G1` → "G1"."""
+    if re.fullmatch(r"[a-z][a-z_]*", name):
+        return "the " + name.replace("_", " ")
+    return name
+
+
+def _motion(s: MotionState) -> str:
+    if s.target == s.region:
+        return f"{s.robot} is waiting in {place(s.region)}"
+    return f"{s.robot} is in {place(s.region)} moving toward {place(s.target)}"
+
+
+def sentence(a: Assumption) -> str:
+    """One English sentence for a mined assumption."""
+    again = " again" if a.kind == AGAIN else ""
+    if not a.blocked.count(".") == 2:
+        s = a.robots[0]
+        text = f"Deadlock should not occur{again} when {_motion(s)}"
+        if s.remembers:
+            text += f", once {s.robot} has been blocked in {place(s.region)}"
+        return text + "."
+    pair = a.blocked.rsplit(".", 1)[0].split(".")
+    text = f"{pair[0]} and {pair[1]} should not block each other{again} when " + " and ".join(
+        _motion(s) for s in a.robots)
+    memories = [f"{s.robot} has been blocked in {place(s.region)}" for s in a.robots if s.remembers]
+    if memories:
+        text += ", once " + " and ".join(memories)
+    return text + "."
+
+
+def protected_sentences(a: Assumption, spec: Spec) -> list[str]:
+    """The mission sentences of the goals an assumption protects (their source text, or their note)."""
+    out = []
+    for j in a.goals:
+        if j >= len(spec.sys_liveness):
+            continue
+        p = spec.sys_liveness[j].provenance
+        text = " ".join(p.span.text.split()) if p.span is not None else p.note
+        if text and text not in out:
+            out.append(text)
+    return out
+
+
+def transition_colours(revision: Revision, spec: Spec) -> dict[tuple[str, str, str], str]:
+    """Every (robot, region, target) with target ∈ Adj(region): red when the environment may never
+    block it, yellow when it may block it only before the robot remembers a deadlock there, else green.
+    Pairwise assumptions colour the transitions of both robots."""
+    m = spec.motion
+    colours = {(r.name, alpha, beta): GREEN for r in m.robots for alpha in m.regions for beta in m.slots(alpha)}
+    rank = {GREEN: 0, YELLOW: 1, RED: 2}
+    for a in revision.assumptions:
+        for s in a.robots:
+            colour = RED if a.kind == NEVER else YELLOW
+            key = (s.robot, s.region, s.target)
+            if rank[colour] > rank[colours[key]]:
+                colours[key] = colour
+    return colours
+
+
+def revision_summary(revision: Revision, spec: Spec) -> dict:
+    """The JSON form of a revision: `realizable`, `realizable_before_revision`, `iterations`,
+    `revisions` (each with `text`, `robot`, `region`, `target`, `kind`, `input`, `robots`, `protects`,
+    `ltl`), and the problem when there is one."""
+    from .printers.ltl import format_expr
+
+    revisions = []
+    for a in revision.assumptions:
+        first = a.robots[0]
+        revisions.append({
+            "text": sentence(a),
+            "kind": a.kind,
+            "input": a.blocked,
+            "robot": first.robot if len(a.robots) == 1 else [s.robot for s in a.robots],
+            "region": first.region,
+            "target": first.target,
+            "robots": [{"robot": s.robot, "region": s.region, "target": s.target, "remembers": s.remembers}
+                       for s in a.robots],
+            "protects": protected_sentences(a, spec),
+            "ltl": f"[]({format_expr(a.expr(spec))})",
+        })
+    out = {
+        "realizable": revision.realizable,
+        "realizable_before_revision": revision.realizable_before,
+        "iterations": revision.iterations,
+        "revisions": revisions,
+        "pruned": len(revision.pruned),
+        "rejected": len(revision.rejected),
+        "revision_seconds": round(revision.seconds, 3),
+    }
+    if revision.problem is not None:
+        out["problem"] = {"code": revision.problem.code, "message": revision.problem.message}
+    return out
