@@ -40,7 +40,8 @@ from . import qp
 
 TOLERANCE = 2e-2          # relative growth of det C below which the alternation stops (as in IRIS)
 MAX_ITERATIONS = 20
-SIGMA = 0.1
+SIGMA = 0.1               # centring of the ellipsoid's interior-point steps, after a short step
+SIGMA_FAST = 0.02         # and after a nearly full one
 THIN = 1e-4               # relative size of the infinitesimal axes of a seed ellipsoid
 LOOKAHEAD = (1.0, 0.7, 0.5, 0.3, 0.15, 0.0)   # Algorithm 2, line 1: τ, 0.7τ, 0.5τ, …, 0
 
@@ -357,6 +358,7 @@ def inscribed_ellipsoid(A: np.ndarray, b: np.ndarray, start: tuple[np.ndarray, n
     lam = 1.0 / (m * s)
     ww2 = 2.0 * np.outer(wk, wk)
     zeros_n = np.zeros(n)
+    sigma = SIGMA
     for _ in range(max_iterations):
         Ci = np.linalg.inv(C)
         grad0 = -2.0 * wk * Ci[P, Q]                     # ∂(−log det C)/∂x_k = −tr(C⁻¹ E_k)
@@ -374,7 +376,7 @@ def inscribed_ellipsoid(A: np.ndarray, b: np.ndarray, start: tuple[np.ndarray, n
         H[:K, :K] += H0 + (w @ MtM).reshape(K, K) - (q.T * w) @ q
         # path following toward the centre at a tenth of the current gap; s = b − A d − ‖C a‖ changes
         # by −J Δz to first order
-        rc = SIGMA * mu - lam * s
+        rc = sigma * mu - lam * s
         try:
             dz = np.linalg.solve(H, -rd - J.T @ (rc / s))
         except np.linalg.LinAlgError:
@@ -393,6 +395,7 @@ def inscribed_ellipsoid(A: np.ndarray, b: np.ndarray, start: tuple[np.ndarray, n
         r = np.sqrt(np.einsum("ip,ip->i", g, g))
         s = b - A @ d - r
         lam = lam + step * dl
+        sigma = SIGMA_FAST if step > 0.9 else SIGMA
         if s.min() <= 0:                                 # rounding at the boundary: stop where we were
             break
     return C, d
@@ -585,7 +588,10 @@ def cylinder_support(A: np.ndarray, radius: float, half_height: float) -> np.nda
     return radius * np.linalg.norm(A[:, :2], axis=1) + half_height * np.abs(A[:, 2])
 
 
-def cylinder_points(center: np.ndarray, radius: float, half_height: float, sides: int = 8) -> np.ndarray:
+SIDES = 16                # sides of the polygon circumscribing the robot's disc
+
+
+def cylinder_points(center: np.ndarray, radius: float, half_height: float, sides: int = SIDES) -> np.ndarray:
     """Vertices of the prism circumscribing the cylinder (the polygon circumscribing the disc in 2D)."""
     k = np.arange(sides)
     R = radius / math.cos(math.pi / sides)
@@ -615,27 +621,31 @@ class DirectedRegion:
 
 def directed_polytope(obstacles: Sequence[Any], bounds: tuple[Any, Any], p: Any, u_pref: Any, tau: float,
                       radius: float, half_height: float, *, start: Polytope | None = None,
-                      lookahead: Sequence[float] = LOOKAHEAD, **kw) -> DirectedRegion:
+                      lookahead: Sequence[float] = LOOKAHEAD, at_p: tuple[float, float] | None = None,
+                      **kw) -> DirectedRegion:
     """Algorithm 2: the largest collision-free directed polytope from p toward p + ū·τ.
 
     Tries q = p + ū·s·τ for s in `lookahead`; each try runs IRIS seeded with the segment p–q and
-    requiring the dilated robot's shape at p and at q inside; the first success is returned. Raises
-    `SeedInObstacle` when even q = p fails (the dilated robot at p already meets an obstacle).
+    requiring the dilated robot's shape (the prism circumscribing the cylinder of `radius`,
+    `half_height`) at p and at q inside; the first success is returned. `at_p` replaces the sizes
+    required at p (the planner's recovery uses the true sizes there). Raises `SeedInObstacle` when even
+    q = p fails.
     """
     p = np.asarray(p, dtype=float)
     u = np.asarray(u_pref, dtype=float)
+    rp, hp = at_p if at_p is not None else (radius, half_height)
     last: SeedInObstacle | None = None
     for tried, s in enumerate(lookahead, 1):
         q = p + u * (s * tau)
         seed = np.vstack([p, q]) if s > 0 and np.linalg.norm(q - p) > 1e-9 else p
-        req = np.vstack([cylinder_points(p, radius, half_height), cylinder_points(q, radius, half_height)])
+        req = np.vstack([cylinder_points(p, rp, hp), cylinder_points(q, radius, half_height)])
         try:
             P = free_polytope(obstacles, bounds, seed, require=req, start=start, **kw)
         except SeedInObstacle as exc:
             last = exc
             start = None
             continue
-        off = cylinder_support(P.A, radius, half_height)
+        off = cylinder_support(P.A, radius / math.cos(math.pi / SIDES), half_height)
         fb = P.b - off
         # F(p, ε): p + u τ ∈ free  ⇔  (A τ) u ≤ b' − A p  (p itself is inside by construction)
         return DirectedRegion(P, P.A, fb, q, s, P.A * tau, fb - P.A @ p, tried)

@@ -100,12 +100,12 @@ def project(c, G, h, *, tol: float = 1e-10, max_iterations: int | None = None) -
             # largest step keeping the active multipliers non-negative (a blocking row leaves)
             t2, k = np.inf, -1
             for j in range(len(active)):
-                if r[j] > 1e-14:
+                if r[j] > 1e-12:
                     t = lam[j] / r[j]
                     if t < t2:
                         t2, k = t, j
             zz = float(z @ z)
-            if zz <= 1e-20:
+            if zz <= 1e-12:
                 if k < 0:
                     return QPResult(x, INFEASIBLE, tuple(active), tuple(lam), it)
                 lam = [lj - t2 * rj for lj, rj in zip(lam, r)]

@@ -1,0 +1,474 @@
+"""Robot models, their low-level controllers f(z, u, t), tracking-error tables γ and motion sets R̂.
+
+Eq. (1) of the paper: a robot in state z, given the straight reference p + u·t, follows f(z, u, t);
+γ(z, u) = max_t ‖p + u t − f(z, u, t)‖ is precomputed on a grid, and the motion constraint is a convex
+set R̂(z, ε) inscribed in {u : γ(z, u) ≤ ε} (Sect. 5.1). Controllers run in discrete time at
+`DT` (a sampled-data controller with the input held between samples); f is that closed loop and γ is
+its maximum over the samples of `HORIZON` seconds.
+
+Controllers (parameters in `CONTROLLERS`, limits from stdlib/models.json):
+
+- `lqr_double_integrator` (holonomic): p̈ = a, a = sat_a_max(−K [e; ė]) with the LQR gain of a double
+  integrator per axis and saturation of the norm. The error stays on the line of Δ = v₀ − u, so γ
+  depends on ‖Δ‖ only: a 1D table, and R̂ is the disc ‖u − v₀‖ ≤ δ(ε) (an inscribed 16-gon).
+- `lqr_unicycle` (differential drive, humanoid): x, y, heading θ, forward speed v ∈ [0, v_max]; inputs
+  a (|a| ≤ a_max) and turn rate ω (|ω| ≤ ω_max). LQR on the error linearized about the reference
+  (along-track: a double integrator; cross-track and heading: ė⊥ = s e_θ, ė_θ = ω, whose LQR gains are
+  in closed form). γ depends on (v₀, u in the body frame): a 3D table. R̂ is an IRIS polytope in the
+  body frame around the current velocity that excludes every grid cell touching an infeasible grid
+  point, for the two grid speeds around v₀ (intersected), rotated into the world.
+- `quadrotor_position` (the model of Alonso-Mora et al. 2015 as far as it is stated here): position,
+  velocity, and an acceleration that follows the commanded one with the time constant of the
+  attitude loop (horizontal: tilt, vertical: thrust), small-angle; LQR per axis on (e, ė, a) with
+  per-axis saturation (horizontal ±a_max/√2 so the tilt stays within its limit, vertical ±a_max). The
+  axes decouple, so γ ≤ (Σ_k γ_k(Δ_k, a₀_k)²)^½ with γ_k a 2D table per axis type; R̂ is the box of
+  Δ = u − v₀ where each γ_k ≤ ε/√3, intersected with the speed limit.
+
+Every motion set is also intersected with the speed limit ‖u‖ ≤ v_max (an inscribed polygon or
+polyhedron). Tables are stored in `data/tracking_errors.json` (rounded up to 0.1 mm, base64 of uint16)
+and rebuilt by `python -m rmc.runtime.models`. Between grid points the sets rely on γ being monotone
+along each axis of the grid; the guarantee tests check the sets against simulations of f.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+DT = 0.02                 # control period of every low-level controller (s)
+HORIZON = 6.0             # γ is the maximum over this long (all controllers settle well before)
+UNIT = 1e-4               # table resolution (m); values are rounded up
+DATA = Path(__file__).resolve().parent / "data" / "tracking_errors.json"
+
+CONTROLLERS: dict[str, dict[str, float]] = {
+    "lqr_double_integrator": {"q_p": 4.0, "q_v": 1.0, "r": 1.0},
+    "lqr_unicycle": {"q_p": 4.0, "q_v": 1.0, "q_y": 4.0, "q_th": 1.0, "r": 1.0},
+    "quadrotor_position": {"q_p": 4.0, "q_v": 1.0, "q_a": 0.0, "r": 1.0, "tau_h": 0.15, "tau_v": 0.08},
+}
+TURN_RATE = {"differential_drive": 2.5, "humanoid": 0.8}      # ω_max (rad/s)
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    name: str
+    dimension: int
+    radius: float
+    height: float
+    max_speed: float
+    max_acceleration: float
+    controller: str
+    description: str = ""
+
+    @property
+    def half_height(self) -> float:
+        return self.height / 2
+
+
+def load_models() -> dict[str, RobotModel]:
+    text = resources.files("rmc.stdlib").joinpath("models.json").read_text(encoding="utf-8")
+    return {k: RobotModel(name=k, **v) for k, v in json.loads(text).items()}
+
+
+def model(name: str) -> RobotModel:
+    try:
+        return load_models()[name]
+    except KeyError:
+        raise KeyError(f"no robot model `{name}` (known: {', '.join(sorted(load_models()))})") from None
+
+
+@dataclass(frozen=True)
+class State:
+    """z: position and velocity; `heading` for unicycles (the velocity is then speed·(cos, sin));
+    `acceleration` for quadrotors (the attitude state, as the acceleration it produces)."""
+
+    position: tuple[float, ...]
+    velocity: tuple[float, ...]
+    heading: float = 0.0
+    acceleration: tuple[float, ...] | None = None
+
+
+# ------------------------------------------------------------------------------- gains
+
+def _di_gains(q_p: float, q_v: float, r: float) -> tuple[float, float]:
+    """LQR of ẍ = a with cost ∫ q_p x² + q_v ẋ² + r a²: a = −k_p x − k_v ẋ (closed form)."""
+    kp = math.sqrt(q_p / r)
+    return kp, math.sqrt(q_v / r + 2 * kp)
+
+
+@lru_cache(maxsize=8)
+def _quad_gains(name: str, axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """LQR gain K of (e, ė, a) with ȧ = (a_cmd − a)/τ, and the exact discretization (Ad, Bd)."""
+    from scipy.linalg import expm, solve_continuous_are
+
+    c = CONTROLLERS["quadrotor_position"]
+    tau = c["tau_h"] if axis == "h" else c["tau_v"]
+    A = np.array([[0, 1, 0], [0, 0, 1], [0, 0, -1 / tau]])
+    B = np.array([[0], [0], [1 / tau]])
+    Q = np.diag([c["q_p"], c["q_v"], c["q_a"]])
+    R = np.array([[c["r"]]])
+    X = solve_continuous_are(A, B, Q, R)
+    K = np.linalg.solve(R, B.T @ X).ravel()
+    M = expm(np.block([[A, B], [np.zeros((1, 4))]]) * DT)
+    return K, M[:3, :3], M[:3, 3]
+
+
+# ------------------------------------------------------------------------------- simulations
+
+def simulate(m: RobotModel, z: State, u: Any, duration: float = HORIZON) -> np.ndarray:
+    """f(z, u, t) at t = 0, DT, 2 DT, … ≤ duration: the positions (k, n) of the closed loop."""
+    u = np.asarray(u, dtype=float)
+    p0 = np.asarray(z.position, dtype=float)
+    steps = int(round(duration / DT))
+    if m.controller == "lqr_double_integrator":
+        e = _sim_di(m, (np.asarray(z.velocity, dtype=float) - u)[None], steps)[0]
+    elif m.controller == "lqr_unicycle":
+        v0 = float(np.linalg.norm(z.velocity))
+        R = _rot(z.heading)
+        e = _sim_unicycle(m, np.array([v0]), (R.T @ u)[None], steps)[0] @ R.T
+    elif m.controller == "quadrotor_position":
+        a0 = np.zeros(3) if z.acceleration is None else np.asarray(z.acceleration, dtype=float)
+        dv = np.asarray(z.velocity, dtype=float) - u
+        e = np.stack([_sim_quad(m, "h" if k < 2 else "v", dv[k:k + 1], a0[k:k + 1], steps)[0]
+                      for k in range(3)], axis=1)
+    else:
+        raise ValueError(f"unknown controller `{m.controller}`")
+    t = np.arange(steps + 1)[:, None] * DT
+    return p0 + u * t + e
+
+
+def _rot(th: float) -> np.ndarray:
+    c, s = math.cos(th), math.sin(th)
+    return np.array([[c, -s], [s, c]])
+
+
+def _sim_di(m: RobotModel, dv: np.ndarray, steps: int, final: list | None = None) -> np.ndarray:
+    """Tracking errors (B, steps+1, n) of the LQR double integrator from e = 0, ė = dv."""
+    kp, kv = _di_gains(**CONTROLLERS["lqr_double_integrator"])
+    e = np.zeros_like(dv)
+    ed = dv.copy()
+    out = [e.copy()]
+    for _ in range(steps):
+        a = -kp * e - kv * ed
+        na = np.linalg.norm(a, axis=1, keepdims=True)
+        a = a * np.minimum(1.0, m.max_acceleration / np.maximum(na, 1e-300))
+        e = e + ed * DT + 0.5 * a * DT * DT              # exact for the held input
+        ed = ed + a * DT
+        out.append(e.copy())
+    if final is not None:
+        final.append(ed)
+    return np.stack(out, axis=1)
+
+
+def _sim_unicycle(m: RobotModel, v0: np.ndarray, ub: np.ndarray, steps: int,
+                  final: list | None = None) -> np.ndarray:
+    """Errors (B, steps+1, 2) in the initial body frame; robot at the origin heading +x, speed v0,
+    reference u_b·t (body frame). Integration: exact arcs for the held (a, ω) are approximated by
+    midpoint steps at DT/4."""
+    c = CONTROLLERS["lqr_unicycle"]
+    k1, k2 = _di_gains(c["q_p"], c["q_v"], c["r"])
+    ky = math.sqrt(c["q_y"] / c["r"])
+    wmax = TURN_RATE.get(m.name, 1.0)
+    s = np.linalg.norm(ub, axis=1)
+    thr = np.where(s > 1e-9, np.arctan2(ub[:, 1], ub[:, 0]), 0.0)
+    kth = np.sqrt(c["q_th"] / c["r"] + 2 * s * ky)
+    cr, sr = np.cos(thr), np.sin(thr)
+    x = np.zeros(len(v0))
+    y = np.zeros(len(v0))
+    th = np.zeros(len(v0))
+    v = v0.astype(float).copy()
+    out = [np.zeros((len(v0), 2))]
+    sub = 4
+    h = DT / sub
+    for k in range(steps):
+        t = k * DT
+        ex, ey = x - ub[:, 0] * t, y - ub[:, 1] * t
+        e_par = cr * ex + sr * ey
+        e_perp = -sr * ex + cr * ey
+        e_th = np.angle(np.exp(1j * (th - thr)))
+        a = np.clip(-k1 * e_par - k2 * (v * np.cos(e_th) - s), -m.max_acceleration, m.max_acceleration)
+        w = np.clip(-ky * e_perp - kth * e_th, -wmax, wmax)
+        for _ in range(sub):
+            vm = np.clip(v + 0.5 * h * a, 0.0, m.max_speed)
+            thm = th + 0.5 * h * w
+            x = x + h * vm * np.cos(thm)
+            y = y + h * vm * np.sin(thm)
+            th = th + h * w
+            v = np.clip(v + h * a, 0.0, m.max_speed)
+        t1 = (k + 1) * DT
+        out.append(np.column_stack([x - ub[:, 0] * t1, y - ub[:, 1] * t1]))
+    if final is not None:
+        final.append((th, v))
+    return np.stack(out, axis=1)
+
+
+def _sim_quad(m: RobotModel, axis: str, dv: np.ndarray, a0: np.ndarray, steps: int,
+              final: list | None = None) -> np.ndarray:
+    """Errors (B, steps+1) of one quadrotor axis from e = 0, ė = dv, a = a0."""
+    K, Ad, Bd = _quad_gains(m.name, axis)
+    lim = m.max_acceleration / math.sqrt(2) if axis == "h" else m.max_acceleration
+    X = np.column_stack([np.zeros_like(dv), dv, a0])
+    out = [X[:, 0].copy()]
+    for _ in range(steps):
+        cmd = np.clip(-X @ K, -lim, lim)
+        X = X @ Ad.T + cmd[:, None] * Bd[None, :]
+        out.append(X[:, 0].copy())
+    if final is not None:
+        final.append(X)
+    return np.stack(out, axis=1)
+
+
+def advance(m: RobotModel, z: State, u: Any, duration: float) -> tuple[State, np.ndarray]:
+    """The state after following the reference p + u t for `duration` (a multiple of DT), and the
+    positions on the way (as `simulate`)."""
+    u = np.asarray(u, dtype=float)
+    p0 = np.asarray(z.position, dtype=float)
+    steps = int(round(duration / DT))
+    t = np.arange(steps + 1)[:, None] * DT
+    fin: list = []
+    if m.controller == "lqr_double_integrator":
+        e = _sim_di(m, (np.asarray(z.velocity, dtype=float) - u)[None], steps, fin)[0]
+        P = p0 + u * t + e
+        return State(tuple(P[-1]), tuple(u + fin[0][0])), P
+    if m.controller == "lqr_unicycle":
+        v0 = float(np.linalg.norm(z.velocity))
+        R = _rot(z.heading)
+        e = _sim_unicycle(m, np.array([v0]), (R.T @ u)[None], steps, fin)[0] @ R.T
+        P = p0 + u * t + e
+        th = z.heading + float(fin[0][0][0])
+        v = float(fin[0][1][0])
+        return State(tuple(P[-1]), (v * math.cos(th), v * math.sin(th)), th), P
+    a0 = np.zeros(3) if z.acceleration is None else np.asarray(z.acceleration, dtype=float)
+    dv = np.asarray(z.velocity, dtype=float) - u
+    cols = []
+    for k in range(3):
+        cols.append(_sim_quad(m, "h" if k < 2 else "v", dv[k:k + 1], a0[k:k + 1], steps, fin)[0])
+    P = p0 + u * t + np.stack(cols, axis=1)
+    vel = tuple(float(u[k] + fin[k][0, 1]) for k in range(3))
+    acc = tuple(float(fin[k][0, 2]) for k in range(3))
+    return State(tuple(P[-1]), vel, 0.0, acc), P
+
+
+def tracking_error(m: RobotModel, z: State, u: Any, duration: float = HORIZON) -> float:
+    """γ(z, u) by simulation (Eq. (1))."""
+    P = simulate(m, z, u, duration)
+    t = np.arange(len(P))[:, None] * DT
+    return float(np.max(np.linalg.norm(P - (np.asarray(z.position) + np.asarray(u) * t), axis=1)))
+
+
+# ------------------------------------------------------------------------------- tables
+
+def _grids(m: RobotModel) -> dict[str, np.ndarray]:
+    v = m.max_speed
+    if m.controller == "lqr_double_integrator":
+        return {"dv": np.linspace(0.0, 2 * v, 81)}
+    if m.controller == "lqr_unicycle":
+        return {"v0": np.linspace(0.0, v, 6), "u": np.linspace(-v, v, 33)}
+    return {"dv": np.linspace(-2 * v, 2 * v, 61), "a0": np.linspace(-m.max_acceleration, m.max_acceleration, 9)}
+
+
+def build_table(m: RobotModel) -> dict[str, np.ndarray]:
+    """γ on the model's grid (see the module docstring for the grid's coordinates)."""
+    steps = int(round(HORIZON / DT))
+    g = _grids(m)
+    if m.controller == "lqr_double_integrator":
+        dv = np.column_stack([g["dv"], np.zeros_like(g["dv"])])
+        E = _sim_di(m, dv, steps)
+        return {**g, "gamma": np.linalg.norm(E, axis=2).max(axis=1)}
+    if m.controller == "lqr_unicycle":
+        V0, UX, UY = np.meshgrid(g["v0"], g["u"], g["u"], indexing="ij")
+        E = _sim_unicycle(m, V0.ravel(), np.column_stack([UX.ravel(), UY.ravel()]), steps)
+        return {**g, "gamma": np.linalg.norm(E, axis=2).max(axis=1).reshape(V0.shape)}
+    out = dict(g)
+    DV, A0 = np.meshgrid(g["dv"], g["a0"], indexing="ij")
+    for axis in ("h", "v"):
+        E = _sim_quad(m, axis, DV.ravel(), A0.ravel(), steps)
+        out[f"gamma_{axis}"] = np.abs(E).max(axis=1).reshape(DV.shape)
+    return out
+
+
+def _encode(a: np.ndarray) -> str:
+    q = np.minimum(np.ceil(a / UNIT - 1e-9), 65535).astype("<u2")
+    return base64.b64encode(q.tobytes()).decode("ascii")
+
+
+def _decode(text: str, shape: tuple[int, ...]) -> np.ndarray:
+    q = np.frombuffer(base64.b64decode(text), dtype="<u2").reshape(shape)
+    return np.where(q == 65535, np.inf, q * UNIT)
+
+
+def dump_tables() -> str:
+    """The stored tables of every stdlib model, as deterministic JSON text."""
+    doc: dict[str, Any] = {"format": "rmc-tracking-errors", "version": 1, "dt": DT, "horizon": HORIZON,
+                           "unit": UNIT, "models": {}}
+    for name, m in sorted(load_models().items()):
+        t = build_table(m)
+        entry: dict[str, Any] = {"controller": m.controller}
+        for k, a in t.items():
+            if k.startswith("gamma"):
+                entry[k] = {"shape": list(a.shape), "data": _encode(a)}
+            else:
+                entry[k] = [round(float(x), 12) for x in a]
+        doc["models"][name] = entry
+    return json.dumps(doc, indent=1, sort_keys=True) + "\n"
+
+
+@lru_cache(maxsize=1)
+def _stored() -> dict[str, Any]:
+    return json.loads(DATA.read_text(encoding="utf-8"))["models"]
+
+
+@lru_cache(maxsize=16)
+def table(name: str) -> dict[str, np.ndarray]:
+    """The stored table of model `name` (rounded up to `UNIT`)."""
+    entry = _stored()[name]
+    return {k: (_decode(v["data"], tuple(v["shape"])) if isinstance(v, dict) else np.array(v))
+            for k, v in entry.items() if k != "controller"}
+
+
+# ------------------------------------------------------------------------------- motion sets
+
+@lru_cache(maxsize=4)
+def _ball_normals(n: int, sides: int = 16) -> tuple[np.ndarray, float]:
+    """Unit normals N and the factor κ such that {x : N x ≤ κ ρ} lies inside the ball of radius ρ."""
+    if n == 2:
+        a = 2 * math.pi * np.arange(sides) / sides
+        return np.column_stack([np.cos(a), np.sin(a)]), math.cos(math.pi / sides)
+    import itertools
+
+    from scipy.spatial import HalfspaceIntersection
+
+    N = np.array([d for d in itertools.product((-1, 0, 1), repeat=3) if any(d)], dtype=float)
+    N /= np.linalg.norm(N, axis=1)[:, None]
+    hs = HalfspaceIntersection(np.hstack([N, -np.ones((len(N), 1))]), np.zeros(3))
+    return N, 1.0 / float(np.max(np.linalg.norm(hs.intersections, axis=1)))
+
+
+def ball_rows(center: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """An inscribed polytope of the ball, as rows G u ≤ h."""
+    N, kappa = _ball_normals(center.size)
+    return N, N @ center + kappa * radius
+
+
+@dataclass(frozen=True, eq=False)
+class MotionSet:
+    """R̂(z, ε) ∩ {‖u‖ ≤ v_max} as rows G u ≤ h (empty when G has no rows... never: the speed rows
+    are always there). `empty` when no reference velocity keeps the error within ε."""
+
+    G: np.ndarray
+    h: np.ndarray
+    empty: bool = False
+
+
+def motion_set(m: RobotModel, z: State, epsilon: float) -> MotionSet:
+    """The motion constraint of Sect. 5.1 for state z and tracking bound ε."""
+    n = m.dimension
+    Gs, hs = ball_rows(np.zeros(n), m.max_speed)
+    v0 = np.asarray(z.velocity, dtype=float)
+    t = table(m.name)
+    if m.controller == "lqr_double_integrator":
+        ok = t["gamma"] <= epsilon
+        run = int(np.argmin(ok)) if not ok.all() else len(ok)
+        if run == 0:
+            return MotionSet(Gs, hs, True)
+        Gm, hm = ball_rows(v0, float(t["dv"][run - 1]))
+        return MotionSet(np.vstack([Gm, Gs]), np.concatenate([hm, hs]))
+    if m.controller == "lqr_unicycle":
+        speed = float(np.linalg.norm(v0))
+        grid = t["v0"]
+        i = int(np.clip(np.searchsorted(grid, speed, side="right") - 1, 0, len(grid) - 1))
+        nodes = {i} if grid[i] == speed or i == len(grid) - 1 else {i, i + 1}
+        R = _rot(z.heading)
+        Gb, hb = [], []
+        for k in sorted(nodes):
+            P = _unicycle_body_set(m.name, k, round(float(epsilon), 9))
+            if P is None:
+                return MotionSet(Gs, hs, True)
+            Gb.append(P[0])
+            hb.append(P[1])
+        Gw = np.vstack(Gb) @ R.T                         # body u_b = Rᵀ u
+        return MotionSet(np.vstack([Gw, Gs]), np.concatenate(hb + [hs]))
+    # quadrotor: a box in Δ = u − v0 from the per-axis tables
+    a0 = np.zeros(3) if z.acceleration is None else np.asarray(z.acceleration, dtype=float)
+    budget = epsilon / math.sqrt(3)
+    lo, hi = np.zeros(3), np.zeros(3)
+    for k in range(3):
+        gam = t["gamma_h" if k < 2 else "gamma_v"]
+        row = _row_bound(gam, t["a0"], float(a0[k]))
+        interval = _feasible_run(t["dv"], row, budget)
+        if interval is None:
+            return MotionSet(Gs, hs, True)
+        # the table is in Δ = v0 − u; u − v0 = −Δ
+        lo[k], hi[k] = -interval[1], -interval[0]
+    G = np.vstack([np.eye(3), -np.eye(3)])
+    h = np.concatenate([v0 + hi, -(v0 + lo)])
+    return MotionSet(np.vstack([G, Gs]), np.concatenate([h, hs]))
+
+
+def _row_bound(gam: np.ndarray, grid: np.ndarray, a: float) -> np.ndarray:
+    """γ over Δ for an initial acceleration `a` between grid rows: the larger of the two rows."""
+    if a <= grid[0]:
+        return gam[:, 0] if a == grid[0] else np.full(len(gam), np.inf)
+    if a >= grid[-1]:
+        return gam[:, -1] if a == grid[-1] else np.full(len(gam), np.inf)
+    j = int(np.searchsorted(grid, a, side="right") - 1)
+    if grid[j] == a:
+        return gam[:, j]
+    return np.maximum(gam[:, j], gam[:, min(j + 1, len(grid) - 1)])
+
+
+def _feasible_run(x: np.ndarray, row: np.ndarray, eps: float) -> tuple[float, float] | None:
+    """The run of consecutive grid points around the row's minimum where γ ≤ eps, as [x_lo, x_hi]."""
+    j = int(np.argmin(row))
+    if row[j] > eps:
+        return None
+    lo = j
+    while lo > 0 and row[lo - 1] <= eps:
+        lo -= 1
+    hi = j
+    while hi < len(row) - 1 and row[hi + 1] <= eps:
+        hi += 1
+    return float(x[lo]), float(x[hi])
+
+
+@lru_cache(maxsize=256)
+def _unicycle_body_set(name: str, k: int, epsilon: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """R̂ in the body frame for grid speed v0[k]: an IRIS polytope around (v0, 0) excluding the closed
+    cell (half-width one grid step, less 0.1 %) of every grid point with γ > ε. None if (v0, 0) is infeasible."""
+    from .geometry import Box, vertices
+    from .iris import SeedInObstacle, free_polytope
+
+    t = table(name)
+    u = t["u"]
+    h = float(u[1] - u[0])
+    gam = t["gamma"][k]
+    bad = gam > epsilon
+    # only infeasible points next to a feasible one can shape the region
+    pad = np.pad(~bad, 1, constant_values=False)
+    near = (pad[:-2, 1:-1] | pad[2:, 1:-1] | pad[1:-1, :-2] | pad[1:-1, 2:]
+            | pad[:-2, :-2] | pad[2:, 2:] | pad[:-2, 2:] | pad[2:, :-2])
+    ii, jj = np.nonzero(bad & near)
+    w = h * (1 - 1e-3)                                   # leaves the feasible grid point itself outside
+    obstacles = [vertices(Box((u[a] - w, u[b] - w), (u[a] + w, u[b] + w))) for a, b in zip(ii, jj)]
+    lim = float(u[-1])
+    bounds = (np.vstack([np.eye(2), -np.eye(2)]), np.full(4, lim))
+    seed = np.array([t["v0"][k], 0.0])
+    seed[0] = min(seed[0], lim - 1e-9)
+    try:
+        P = free_polytope(obstacles, bounds, seed)
+    except ValueError:
+        return None
+    return P.A, P.b
+
+
+if __name__ == "__main__":
+    DATA.parent.mkdir(parents=True, exist_ok=True)
+    DATA.write_text(dump_tables(), encoding="utf-8")
+    print(f"wrote {DATA}")

@@ -1,0 +1,201 @@
+"""The local planner of Sect. 5: one collision-free reference velocity per robot and step.
+
+    LocalPlanner(model, map, settings).step(state, goal, neighbours, obstacles) -> Command
+
+Per step: the preferred velocity ū toward the goal (capped so the robot can stop there), the repulsive
+correction, the motion set R̂(z, ε) (`models`), the free-space set F(p, ε) from Algorithm 2 (`iris`),
+one velocity-obstacle half-plane per neighbour and dynamic obstacle (`agents`), and the QP of Eq. (7)
+(`qp`). If the QP is infeasible (or the robot's dilated shape is not free), the command is passive-safety
+braking (Sect. 6): the last feasible reference velocity, scaled down so the robot comes to rest within
+the stopping time, reported in `Command.status`.
+
+The planner is deterministic: a step is a function of its inputs, the settings (including `seed`, which
+fixes the small perturbation of ū that breaks symmetric head-on encounters) and the previous steps
+(the warm-start ellipsoid, the last feasible velocity and the step counter).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import agents as ag
+from . import iris
+from . import models as md
+from . import qp
+from .agents import Agent
+from .models import RobotModel, State
+
+FEASIBLE = "ok"
+BRAKING = "braking"
+
+
+@dataclass(frozen=True)
+class Settings:
+    tau: float = 2.0                 # horizon τ (s), longer than the time to stop
+    epsilon: float = 0.1             # tracking bound ε (m)
+    omega: float = 0.5               # ω: weight of ‖u − v‖² in Eq. (7)
+    dt: float = 0.1                  # planning period (s): braking decays over this step
+    repulsion_distance: float = 0.3  # surface distance below which agents repel (m)
+    repulsion_gain: float = 0.02
+    local_extent: float | None = None  # half-size of the local box for IRIS (default: v_max τ + 2 r)
+    perturbation: float = 0.01       # relative size of the deterministic perturbation of ū
+    seed: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class Command:
+    """`velocity` the reference velocity u*; `status` FEASIBLE or BRAKING (with `reason`); `active`
+    labels of the constraints active at u* ("motion", "static", "speed", "agent:<name>"); `timing`
+    in milliseconds per stage; `preferred` the corrected preferred velocity ū + repulsion."""
+
+    velocity: np.ndarray
+    status: str
+    active: tuple[str, ...] = ()
+    timing: dict[str, float] = field(default_factory=dict)
+    preferred: np.ndarray | None = None
+    reason: str = ""
+    region: iris.DirectedRegion | None = None
+
+    @property
+    def braking(self) -> bool:
+        return self.status == BRAKING
+
+
+def _map_obstacles(space: Any, n: int) -> tuple[list[np.ndarray], tuple[np.ndarray, np.ndarray] | None]:
+    """Vertex arrays of the map's static obstacles (convex parts) and its boundary's halfspaces."""
+    if space is None:
+        return [], None
+    from . import geometry
+
+    if isinstance(space, tuple) and len(space) == 2:        # (obstacles, bounds) given directly
+        obs, bounds = space
+        return [np.asarray(o, dtype=float).reshape(-1, n) for o in obs], bounds
+    parts: list[np.ndarray] = []
+    for o in space.obstacles:
+        parts.extend(np.asarray(p, dtype=float) for p in geometry.convex_parts(o.shape))
+    boundary = space.boundary
+    if not geometry.is_convex(boundary):
+        boundary = geometry.bounding_box(boundary)
+    return parts, geometry.halfspaces(boundary)
+
+
+class LocalPlanner:
+    """Sect. 5 for one robot. `model` a RobotModel or a stdlib model name; `map` a Workspace, a pair
+    (obstacle vertex arrays, (A, b) bounds), or None for open space."""
+
+    def __init__(self, model: RobotModel | str, map: Any = None, settings: Settings | None = None):
+        self.model = md.model(model) if isinstance(model, str) else model
+        self.settings = settings or Settings()
+        n = self.model.dimension
+        self.obstacles, self.bounds = _map_obstacles(map, n)
+        self._rng = np.random.default_rng(self.settings.seed)
+        self._warm: iris.Polytope | None = None
+        self._last = np.zeros(n)
+        self._brake_scale = 1.0
+
+    @property
+    def dilated_radius(self) -> float:
+        return self.model.radius + self.settings.epsilon
+
+    @property
+    def dilated_half_height(self) -> float:
+        return self.model.half_height + self.settings.epsilon
+
+    def preferred_velocity(self, position: np.ndarray, goal: Any) -> np.ndarray:
+        """Toward the goal at full speed, slowing so that the robot can stop there."""
+        m = self.model
+        delta = np.asarray(goal, dtype=float) - position
+        dist = float(np.linalg.norm(delta))
+        if dist < 1e-9:
+            return np.zeros_like(position)
+        speed = min(m.max_speed, math.sqrt(2 * m.max_acceleration * dist) * 0.5, dist / self.settings.dt)
+        return delta / dist * speed
+
+    def _local_bounds(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n = p.size
+        ext = self.settings.local_extent or (self.model.max_speed * self.settings.tau + 2 * self.dilated_radius
+                                             + 2 * self.dilated_half_height)
+        A = np.vstack([np.eye(n), -np.eye(n)])
+        b = np.concatenate([p + ext, ext - p])
+        if self.bounds is not None:
+            Ab, bb = self.bounds
+            A = np.vstack([A, Ab])
+            b = np.concatenate([b, bb])
+        return A, b
+
+    def step(self, state: State, goal: Any, neighbours: Sequence[Agent] = (),
+             obstacles: Sequence[Agent] = ()) -> Command:
+        s = self.settings
+        m = self.model
+        t0 = time.perf_counter()
+        p = np.asarray(state.position, dtype=float)
+        v = np.asarray(state.velocity, dtype=float)
+        others = list(neighbours) + [Agent(o.position, o.velocity, o.radius, o.height, o.epsilon, False, o.name)
+                                     for o in obstacles]
+        pref = self.preferred_velocity(p, goal)
+        if s.perturbation and np.linalg.norm(pref) > 0:
+            pref = pref + s.perturbation * np.linalg.norm(pref) * self._rng.uniform(-1, 1, p.size)
+        w = pref + ag.repulsion(p, m.radius, others, s.repulsion_distance, s.repulsion_gain)
+        timing: dict[str, float] = {}
+
+        t = time.perf_counter()
+        motion = md.motion_set(m, state, s.epsilon)
+        timing["motion_ms"] = (time.perf_counter() - t) * 1e3
+        rows = [(motion.G, motion.h, "motion")]
+        t = time.perf_counter()
+        region = None
+        bounds = self._local_bounds(p)
+        recovering = False
+        try:
+            region = iris.directed_polytope(self.obstacles, bounds, p, pref, s.tau, self.dilated_radius,
+                                            self.dilated_half_height, start=self._warm)
+        except iris.SeedInObstacle:
+            # the robot drifted (within ε) closer than r + ε: require only its true shape at p
+            recovering = True
+            try:
+                region = iris.directed_polytope(self.obstacles, bounds, p, pref, s.tau, self.dilated_radius,
+                                                self.dilated_half_height,
+                                                at_p=(m.radius, m.half_height))
+            except iris.SeedInObstacle as exc:
+                timing["iris_ms"] = (time.perf_counter() - t) * 1e3
+                return self._brake(p, f"no free region: {exc}", timing, w, t0)
+        self._warm = region.polytope
+        rows.append((region.G, region.h, "static"))
+        timing["iris_ms"] = (time.perf_counter() - t) * 1e3
+        t = time.perf_counter()
+        hp = ag.velocity_obstacle_constraints(p, v, self.dilated_radius, self.dilated_half_height, others, s.tau)
+        timing["agents_ms"] = (time.perf_counter() - t) * 1e3
+        for j, a in enumerate(others):
+            rows.append((hp.G[j:j + 1], hp.h[j:j + 1], f"agent:{a.name or j}"))
+        if motion.empty:
+            return self._brake(p, "no reference velocity keeps the tracking error within ε", timing, w, t0)
+        G = np.vstack([r[0] for r in rows])
+        h = np.concatenate([r[1] for r in rows])
+        labels = [r[2] for r in rows for _ in range(len(r[1]))]
+        t = time.perf_counter()
+        res = qp.solve(v, w, s.omega, G, h)
+        timing["qp_ms"] = (time.perf_counter() - t) * 1e3
+        if not res.feasible:
+            return self._brake(p, "Eq. (7) is infeasible", timing, w, t0, region)
+        self._last = res.x.copy()
+        self._brake_scale = 1.0
+        timing["total_ms"] = (time.perf_counter() - t0) * 1e3
+        active = tuple(dict.fromkeys(labels[i] for i in res.active))
+        return Command(res.x, FEASIBLE, active, timing, w,
+                       reason="recovering: true shape required at p" if recovering else "", region=region)
+
+    def _brake(self, p, reason, timing, w, t0, region=None) -> Command:
+        """Passive safety: slow down along the last feasible reference, reaching rest within the
+        stopping time v/a_max."""
+        m = self.model
+        speed = float(np.linalg.norm(self._last))
+        if speed > 0:
+            new_speed = max(0.0, speed - m.max_acceleration * self.settings.dt)
+            self._last = self._last * (new_speed / speed)
+        timing["total_ms"] = (time.perf_counter() - t0) * 1e3
+        return Command(self._last.copy(), BRAKING, (), timing, w, reason, region)
