@@ -192,7 +192,7 @@ def _fallback_plane(V: np.ndarray, S: np.ndarray, tol: float) -> tuple[np.ndarra
         raise SeedInObstacle("an obstacle meets the required points")
     a = r.x[:n]
     a = a / np.linalg.norm(a)
-    b = float(np.min(V @ a)) + float(a @ o)
+    b = float(np.min(V @ a))
     if np.max(S @ a) > b - tol:
         raise SeedInObstacle("an obstacle meets the required points")
     return a, b
@@ -247,7 +247,10 @@ def separating_planes(obs: _Obstacles, candidates: np.ndarray, C: np.ndarray, d:
         if not _separated(V[pos], a, b, tol * 10):
             raise SeedInObstacle(f"the ellipsoid's centre lies in obstacle {i}")
         if len(require) and np.max(require @ a) > b - tol:
-            a, b = _fallback_plane(obs.items[i], np.vstack([require, d[None]]), tol)
+            try:
+                a, b = _fallback_plane(obs.items[i], np.vstack([require, d[None]]), tol)
+            except SeedInObstacle:                       # the centre may go: the next ellipsoid re-centres
+                a, b = _fallback_plane(obs.items[i], require, tol)
         rows_a.append(a)
         rows_b.append(b)
         sources.append(i)
