@@ -271,7 +271,7 @@ def _grids(m: RobotModel) -> dict[str, np.ndarray]:
         return {"dv": np.linspace(0.0, 2 * v, 81)}
     if m.controller == "lqr_unicycle":
         return {"v0": np.linspace(0.0, v, 6), "u": np.linspace(-v, v, 33)}
-    return {"dv": np.linspace(-2 * v, 2 * v, 61), "a0": np.linspace(-m.max_acceleration, m.max_acceleration, 9)}
+    return {"dv": np.linspace(-2 * v, 2 * v, 121), "a0": np.linspace(-m.max_acceleration, m.max_acceleration, 49)}
 
 
 def build_table(m: RobotModel) -> dict[str, np.ndarray]:

@@ -1,0 +1,138 @@
+"""The local planner (rmc.runtime.planner) and the guarantees of Sect. 6 on random encounters."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rmc.runtime import models as md
+from rmc.runtime.agents import Agent
+from rmc.runtime.geometry import Box, vertices
+from rmc.runtime.planner import BRAKING, FEASIBLE, LocalPlanner, Settings
+
+SET = Settings(tau=2.0, epsilon=0.1, dt=0.1)
+
+
+def scene(n, rng):
+    box = vertices(Box((-0.4, 0.6) + ((0.0,) if n == 3 else ()), (0.4, 1.2) + ((3.0,) if n == 3 else ())))
+    A = np.vstack([np.eye(n), -np.eye(n)])
+    b = np.r_[np.full(n, 6.0), np.full(n, 6.0)] if n == 2 else np.r_[6.0, 6.0, 4.0, 6.0, 6.0, 0.0]
+    return [box], (A, b)
+
+
+def start_state(m, p, v, heading=0.0):
+    n = m.dimension
+    return md.State(tuple(p), tuple(v), heading, (0.0,) * n if n == 3 else None)
+
+
+@pytest.mark.parametrize("name", ["holonomic", "differential_drive", "quadrotor"])
+def test_guarantee_on_random_two_agent_encounters(name):
+    """One planning step each for two robots on a collision course beside an obstacle: both executed
+    trajectories (the controller f over τ) stay within ε of their references and the true shapes never
+    touch each other or the obstacle (Sect. 6)."""
+    m = md.model(name)
+    n = m.dimension
+    rng = np.random.default_rng(7)
+    obs, bounds = scene(n, rng)
+    hit = 0
+    for trial in range(12):
+        ang = rng.uniform(-0.4, 0.4)
+        p1 = np.zeros(n)
+        p1[:2] = [-1.6, -0.2 + rng.uniform(-0.2, 0.2)]
+        p2 = np.zeros(n)
+        p2[:2] = [1.6 * math.cos(ang), -0.2 + 1.6 * math.sin(ang)]
+        if n == 3:
+            p1[2] = p2[2] = 1.5
+        sp = 0.5 * m.max_speed
+        v1 = np.zeros(n)
+        v1[0] = sp
+        v2 = -v1
+        z = [start_state(m, p1, v1, 0.0), start_state(m, p2, v2, math.pi)]
+        goals = [p2 + np.r_[2.0, np.zeros(n - 1)], p1 - np.r_[2.0, np.zeros(n - 1)]]
+        cmds = []
+        for i in range(2):
+            j = 1 - i
+            pl = LocalPlanner(m, (obs, bounds), SET)
+            nb = [Agent(z[j].position, z[j].velocity, m.radius, m.height, SET.epsilon, True, "other")]
+            cmds.append(pl.step(z[i], goals[i], nb, ()))
+        if any(c.status != FEASIBLE for c in cmds):
+            continue
+        hit += 1
+        paths = []
+        for i in range(2):
+            P = md.simulate(m, z[i], cmds[i].velocity, SET.tau)
+            t = np.arange(len(P))[:, None] * md.DT
+            ref = np.asarray(z[i].position) + cmds[i].velocity * t
+            assert np.max(np.linalg.norm(P - ref, axis=1)) <= SET.epsilon + 1e-9
+            paths.append(P)
+        d = paths[0] - paths[1]
+        horiz = np.linalg.norm(d[:, :2], axis=1)
+        assert np.all(horiz >= 2 * m.radius - 1e-9) if n == 2 else \
+            np.all((horiz >= 2 * m.radius - 1e-9) | (np.abs(d[:, 2]) >= m.height - 1e-9))
+        lo, hi = obs[0].min(axis=0), obs[0].max(axis=0)
+        for P in paths:
+            gap = np.maximum(lo[:2] - P[:, :2], 0) + np.maximum(P[:, :2] - hi[:2], 0)
+            assert np.all(np.linalg.norm(gap, axis=1) >= m.radius - 1e-9)
+    assert hit >= 6
+
+
+def test_non_cooperative_obstacle_is_avoided_with_full_responsibility():
+    m = md.model("holonomic")
+    pl = LocalPlanner(m, None, SET)
+    z = start_state(m, (0.0, 0.0), (0.5, 0.0))
+    ob = Agent((2.5, 0.6), (-0.4, 0.0), 0.3, epsilon=0.0, cooperative=False, name="walker")
+    c = pl.step(z, (5.0, 0.0), (), [ob])
+    assert c.status == FEASIBLE and "agent:walker" in c.active
+    P = md.simulate(m, z, c.velocity, SET.tau)
+    q = np.array(ob.position) + np.outer(np.arange(len(P)) * md.DT, ob.velocity)
+    assert np.all(np.linalg.norm(P - q, axis=1) >= m.radius + 0.3 - 1e-9)
+
+
+def test_deterministic_for_a_seed():
+    m = md.model("holonomic")
+    obs, bounds = scene(2, None)
+    runs = []
+    for _ in range(2):
+        pl = LocalPlanner(m, (obs, bounds), Settings(seed=5))
+        z = start_state(m, (-2.0, 0.0), (0.0, 0.0))
+        out = []
+        for _ in range(5):
+            c = pl.step(z, (2.0, 1.0))
+            z, _ = md.advance(m, z, c.velocity, 0.1)
+            out.append(c.velocity.copy())
+        runs.append(np.array(out))
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_infeasible_step_brakes_along_the_last_velocity():
+    m = md.model("holonomic")
+    pl = LocalPlanner(m, None, SET)
+    z = start_state(m, (0.0, 0.0), (0.5, 0.0))
+    first = pl.step(z, (5.0, 0.0))
+    assert first.status == FEASIBLE
+    # two robots already overlapping from both sides and approaching: no velocity satisfies both
+    boxed = [Agent((0.3, 0.0), (-1.0, 0.0), 0.35, cooperative=False, name="a"),
+             Agent((-0.3, 0.0), (1.0, 0.0), 0.35, cooperative=False, name="b")]
+    c = pl.step(z, (5.0, 0.0), (), boxed)
+    assert c.status == BRAKING and c.reason
+    assert np.linalg.norm(c.velocity) < np.linalg.norm(first.velocity)
+    assert c.velocity @ first.velocity > 0
+
+
+def test_closed_loop_swap_keeps_true_shapes_apart():
+    m = md.model("holonomic")
+    obs, bounds = scene(2, None)
+    pls = [LocalPlanner(m, (obs, bounds), SET) for _ in range(2)]
+    z = [start_state(m, (-3.0, -0.3), (0.0, 0.0)), start_state(m, (3.0, -0.2), (0.0, 0.0))]
+    goals = [(3.0, -0.3), (-3.0, -0.3)]
+    for _ in range(120):
+        cmds = [pls[i].step(z[i], goals[i], [Agent(z[1 - i].position, z[1 - i].velocity, m.radius,
+                                                    epsilon=SET.epsilon)]) for i in range(2)]
+        paths = []
+        for i in range(2):
+            z[i], P = md.advance(m, z[i], cmds[i].velocity, SET.dt)
+            paths.append(P)
+        assert np.min(np.linalg.norm(paths[0] - paths[1], axis=1)) >= 2 * m.radius
+    assert np.linalg.norm(np.subtract(z[0].position, goals[0])) < 0.5
