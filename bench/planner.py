@@ -1,0 +1,109 @@
+"""Benchmark of the local planner's two solves, fast path beside the cvxpy reference in the same run.
+
+    python bench/planner.py [--json] [--repeats N] [--ref-repeats N]
+
+(a) Eq. (7) for one robot with 10 neighbours (plus its motion and free-space rows) in 2D and 3D:
+    `qp.solve` (active set), `qp.solve_clarabel` (Clarabel's own API) and `qp.solve_reference` (cvxpy).
+(b) `iris.free_polytope` among 50 and 500 random boxes in 2D and 3D: cold (from the seed) and warm
+    (from the previous ellipsoid), beside `iris.free_polytope_reference` (cvxpy QPs and log-det).
+Medians in milliseconds over `--repeats` solves (default 200) of the fast paths and `--ref-repeats`
+(default 200 for the QP, and 20 for the IRIS reference, which takes a second or so per call).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))   # run from a checkout without installing
+
+from rmc.runtime import agents as ag, iris, models as md, qp  # noqa: E402
+from rmc.runtime.geometry import Box, vertices  # noqa: E402
+
+
+def median_ms(fn, repeats: int) -> float:
+    out = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t)
+    return statistics.median(out) * 1e3
+
+
+def qp_instance(n: int, rng):
+    m = md.model("holonomic" if n == 2 else "quadrotor")
+    v = rng.uniform(-0.5, 0.5, n) * m.max_speed
+    z = md.State((0.0,) * n, tuple(v), 0.0, (0.0,) * n if n == 3 else None)
+    S = md.motion_set(m, z, 0.1)
+    others = [ag.Agent(tuple(rng.uniform(-3, 3, n)), tuple(rng.uniform(-0.5, 0.5, n)), m.radius, m.height, 0.1)
+              for _ in range(10)]
+    hp = ag.velocity_obstacle_constraints(np.zeros(n), v, m.radius + 0.1, m.half_height + 0.1, others, 2.0)
+    box = np.vstack([np.eye(n), -np.eye(n)])
+    G = np.vstack([S.G, hp.G, box * 2.0])
+    h = np.concatenate([S.h, hp.h, np.full(2 * n, 3.0)])
+    w = rng.uniform(-1, 1, n) * m.max_speed
+    return v, w, G, h
+
+
+def boxes(n: int, count: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    L = 20.0
+    obs = []
+    while len(obs) < count:
+        c = rng.uniform(0, L, n)
+        if np.linalg.norm(c - L / 2) < 1.5:
+            continue
+        h = rng.uniform(0.1, 0.5, n)
+        obs.append(vertices(Box(tuple(c - h), tuple(c + h))))
+    bounds = (np.vstack([np.eye(n), -np.eye(n)]), np.r_[np.full(n, L), np.zeros(n)])
+    return obs, bounds, np.full(n, L / 2)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    ap.add_argument("--repeats", type=int, default=200)
+    ap.add_argument("--ref-repeats", type=int, default=None)
+    args = ap.parse_args(argv)
+    rng = np.random.default_rng(0)
+    res: dict[str, float] = {}
+    for n in (2, 3):
+        inst = [qp_instance(n, rng) for _ in range(20)]
+        k = iter(range(10**9))
+        res[f"qp{n}d_ms"] = median_ms(lambda: qp.solve(*_args(inst, k)), args.repeats)
+        res[f"qp{n}d_clarabel_ms"] = median_ms(lambda: qp.solve_clarabel(*_args(inst, k)), args.repeats)
+        res[f"qp{n}d_ref_ms"] = median_ms(lambda: qp.solve_reference(*_args(inst, k)),
+                                          args.ref_repeats or args.repeats)
+        for count in (50, 500):
+            obs, bounds, seed = boxes(n, count)
+            P = iris.free_polytope(obs, bounds, seed)
+            res[f"iris{n}d_{count}_ms"] = median_ms(lambda: iris.free_polytope(obs, bounds, seed), args.repeats)
+            res[f"iris{n}d_{count}_warm_ms"] = median_ms(lambda: iris.free_polytope(obs, bounds, seed, start=P),
+                                                         args.repeats)
+            res[f"iris{n}d_{count}_ref_ms"] = median_ms(lambda: iris.free_polytope_reference(obs, bounds, seed),
+                                                        args.ref_repeats or 20)
+    for key in list(res):
+        if key.endswith("_ref_ms"):
+            fast = key.replace("_ref_ms", "_ms")
+            res[key.replace("_ref_ms", "_ratio")] = res[key] / res[fast]
+    if args.json:
+        print(json.dumps({k: round(v, 4) for k, v in res.items()}, indent=1, sort_keys=True))
+    else:
+        for k, v in res.items():
+            print(f"{k:24s} {v:10.4f}")
+    return 0
+
+
+def _args(inst, k):
+    v, w, G, h = inst[next(k) % len(inst)]
+    return v, w, 0.5, G, h
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
