@@ -58,8 +58,8 @@ def project(c, G, h, *, tol: float = 1e-10, max_iterations: int | None = None) -
     a distance. An all-zero row with h < 0 makes the problem infeasible; with h ≥ 0 it is ignored.
 
     >>> r = project([2.0, 2.0], [[1.0, 0.0], [0.0, 1.0]], [1.0, 0.5])
-    >>> r.x.tolist(), r.active
-    ([1.0, 0.5], (0, 1))
+    >>> r.x.tolist(), sorted(r.active)
+    ([1.0, 0.5], [0, 1])
     """
     x = np.array(c, dtype=float)
     G = np.asarray(G, dtype=float).reshape(-1, x.size)
