@@ -134,6 +134,41 @@ def fmt_seconds(r: dict) -> str:
     return f"{r['wall']:.3f}"
 
 
+PAPER_GARBAGE = {"seconds": 84, "states": 5836, "memory_propositions": 4}
+
+
+def run_end_to_end(timeout: float) -> dict:
+    """The garbage-collection example as the paper reports it (Sect. 7.1): `rmc explain` encodes it,
+    revises it and extracts the recovering strategy, as one process."""
+    import tempfile
+
+    mission = REPO / "examples" / "garbage_collection" / "garbage_collection.rml"
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        try:
+            proc = subprocess.run([sys.executable, "-m", "rmc", "explain", str(mission), "--json",
+                                   "--strategy", str(Path(tmp) / "strategy.json")],
+                                  capture_output=True, text=True, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            print(f"\ngarbage collection end to end: timed out after {timeout:.0f} s")
+            return {"status": "timeout"}
+        wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        print(f"\ngarbage collection end to end failed:\n{proc.stderr}")
+        return {"status": "error", "stderr": proc.stderr}
+    data = json.loads(proc.stdout)
+    row = {"status": "ok", "wall": wall, "states": data.get("strategy_states"),
+           "memory_propositions": data["memory_propositions"], "revisions": len(data["revisions"]),
+           "iterations": data["iterations"], "revision_seconds": data["revision_seconds"],
+           "checked": data.get("strategy_checked")}
+    print(f"\ngarbage collection end to end (encoding + revision + strategy, one process):")
+    print(f"  {'':<22} {'seconds':>8} {'states':>7} {'memory props':>12} {'revisions':>9}")
+    print(f"  {'rmc':<22} {wall:>8.1f} {row['states']!s:>7} {row['memory_propositions']:>12} {row['revisions']:>9}")
+    print(f"  {'paper (slugs, 2015)':<22} {PAPER_GARBAGE['seconds']:>8} {PAPER_GARBAGE['states']:>7} "
+          f"{PAPER_GARBAGE['memory_propositions']:>12} {'-':>9}")
+    return row
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--filter", help="only files whose name matches this regular expression")
@@ -142,6 +177,8 @@ def main(argv=None) -> int:
     parser.add_argument("--strategy", action="store_true", help="also extract explicit (counter)strategies")
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds per process (default 120)")
     parser.add_argument("--json", metavar="OUT", help="write all measurements as JSON")
+    parser.add_argument("--no-end-to-end", action="store_true",
+                        help="skip the garbage-collection example end to end (encoding, revision, strategy)")
     args = parser.parse_args(argv)
 
     slugs = os.environ.get("SLUGS")
@@ -187,9 +224,11 @@ def main(argv=None) -> int:
             print(f"geometric mean on files where slugs needs >= 1 s: {geo_h:.3f} over {len(heavy_ratios)} files")
         if slower:
             print(f"rmc slower than slugs on {len(slower)} file(s): " + ", ".join(slower))
+    end_to_end = None if args.no_end_to_end else run_end_to_end(args.timeout * 5)
     if args.json:
         Path(args.json).write_text(json.dumps(
-            [{"file": c.name, "expected": c.expected, **{k: v for k, v in c.results.items()}} for c in selected],
+            {"files": [{"file": c.name, "expected": c.expected, **{k: v for k, v in c.results.items()}}
+                       for c in selected], "end_to_end": end_to_end},
             indent=2, sort_keys=True))
     if mismatches:
         print("\nrealizability differs from expected.tsv: " + ", ".join(mismatches))

@@ -139,11 +139,19 @@ def _cmd_explain(args) -> int:
     from .explain import revision_summary
 
     path = Path(args.file)
+    if args.figure and Path(args.figure).suffix not in (".png", ".svg"):
+        raise _UsageError(f"cannot draw `{args.figure}`: the figure is written as .png or .svg")
     compiled = _compile(path, args)
     revision, fields = _revise(compiled, args)
     summary = {"mission": compiled.mission.name, "file": compiled.mission.path,
                **revision_summary(revision, compiled.spec),
                "seconds": fields["seconds"], "memory_propositions": _memory_count(compiled.spec)}
+    if args.strategy and revision.realizable:
+        result, machine_fields = _synthesize(revision.spec, args, strategy=True, counterstrategy=False,
+                                             recover=revision.mined)
+        _write_machine(result.strategy, args.strategy, revision.spec)
+        summary.update({k: v for k, v in machine_fields.items() if k.startswith("strategy")})
+        summary["recovery_edges"] = _recovery_edges(result)
     if args.figure:
         from .figure import draw_revisions
 
@@ -154,6 +162,22 @@ def _cmd_explain(args) -> int:
         _print_diagnostics([revision.problem])
         return EXIT_USER
     return EXIT_OK
+
+
+def _recovery_edges(result) -> int:
+    """Transitions of a recovering strategy that answer an input breaking a mined assumption."""
+    from .ir import evaluate
+
+    machine = result.strategy
+    moves = [f.expr for f in machine.spec.env_safety]
+    count = 0
+    for node in machine.nodes:
+        now = dict(zip(machine.variables, node.valuation))
+        for s in node.successors:
+            nxt = dict(zip(machine.variables, machine.nodes[s].valuation))
+            if not all(evaluate(e, now, nxt) for e in moves):
+                count += 1
+    return count
 
 
 def _memory_count(spec) -> int:
@@ -249,7 +273,7 @@ def _cmd_export(args) -> int:
     return EXIT_OK
 
 
-def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool) -> tuple[object, dict]:
+def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool, recover=()) -> tuple[object, dict]:
     """Solve, extract what was asked, check every extracted machine; the result and its JSON fields."""
     from .synth import MachineTooLarge, synthesize
     from .synth.machine import MAX_STATES
@@ -258,7 +282,7 @@ def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool) -> tuple[o
     try:
         result = synthesize(spec, robotics_init=args.robotics_init, strategy=strategy,
                             counterstrategy=counterstrategy, max_states=max_states,
-                            max_edges=10 * max_states)
+                            max_edges=10 * max_states, recover=tuple(recover))
     except MachineTooLarge as big:
         raise DiagnosticError(Diagnostic.error(
             "E0803", f"{big}, so it is not written",
@@ -370,6 +394,9 @@ def build_parser() -> argparse.ArgumentParser:
     explain.add_argument("--json", action="store_true", help="print the result as one JSON object")
     explain.add_argument("--figure", metavar="OUT", help="draw the map with one marker per transition "
                          "(green: deadlock allowed, yellow: not repeatedly, red: not allowed) to OUT.png or OUT.svg")
+    explain.add_argument("--strategy", metavar="OUT",
+                         help="write the revised spec's strategy, with recovery (it also answers moves "
+                         "that break a mined assumption where it can), as OUT.json, OUT.dot or slugs text")
     explain.add_argument("--robotics-init", action="store_true",
                          help="slugs's --sysInitRoboticsSemantics for every synthesis")
     explain.add_argument("--max-iterations", type=int, metavar="N",

@@ -40,7 +40,7 @@ def marker_positions(workspace, spec) -> dict[tuple[str, str, str], np.ndarray]:
     shapes = {r.name: r.shape for r in workspace.regions}
     centres = {name: np.asarray(geometry.centroid(shape), dtype=float) for name, shape in shapes.items()}
     scale = geometry.extent(workspace.boundary) if workspace.boundary is not None else 1.0
-    spread = 0.025 * scale
+    spread = 0.04 * scale
     out = {}
     for i, robot in enumerate(m.robots):
         offset = (i - (len(m.robots) - 1) / 2) * spread
@@ -67,6 +67,7 @@ def draw_revisions(workspace, revision, spec, path: str | Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
+    matplotlib.rcParams["svg.hashsalt"] = "rmc"   # stable element ids: the same figure, the same file
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
@@ -87,7 +88,7 @@ def draw_revisions(workspace, revision, spec, path: str | Path) -> None:
     for (robot, alpha, beta), p in sorted(positions.items()):
         colour = COLOUR_VALUES[colours[(robot, alpha, beta)]]
         ax.scatter(*p, s=60, color=colour, edgecolors="black", linewidths=0.5, zorder=3)
-        ax.text(*(p + np.r_[0.012, 0.012, 0][:len(p)] * _size(workspace)), str(robots.index(robot) + 1),
+        ax.text(*(p + np.r_[0.014, 0.014, 0][:len(p)] * _size(workspace)), str(robots.index(robot) + 1),
                 fontsize=7, zorder=4)
     handles = [Line2D([], [], marker="o", linestyle="", markerfacecolor=COLOUR_VALUES[c], markeredgecolor="black",
                       label=LEGEND[c]) for c in (GREEN, YELLOW, RED)]

@@ -93,6 +93,12 @@ class Revision:
     problem: Diagnostic | None
     seconds: float
 
+    @property
+    def mined(self) -> tuple[Formula, ...]:
+        """The mined assumptions as they stand in `spec`'s env safety (for recovery, `synthesize(...,
+        recover=revision.mined)`)."""
+        return tuple(f for f in self.spec.env_safety if f.provenance.origin == ORIGIN)
+
 
 Progress = Callable[[str], None]
 

@@ -35,7 +35,7 @@ def test_fresh_venv_install(tmp_path):
     work = tmp_path / "work"
     shutil.copytree(EXAMPLES / "garbage_collection", work)
     clean_env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH",)}
-    result = subprocess.run([env_dir / "bin" / "rmc", "check", "garbage_collection.rml", "--json"],
+    result = subprocess.run([env_dir / "bin" / "rmc", "check", "garbage_collection.rml", "--json", "--no-revision"],
                             cwd=work, capture_output=True, text=True, env=clean_env)
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["mission"] == "garbage_collection"

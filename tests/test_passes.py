@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from rmc.compiler.driver import load_mission
-from rmc.compiler.ir import (ENV, SYS, ActionPair, Motion, RobotMotion, Spec, Variable, evaluate,
+from rmc.compiler.ir import (ENV, SYS, ActionPair, Motion, Not, RobotMotion, Spec, Var, Variable, evaluate,
                              validate)
 from rmc.compiler.passes import Inverse, default_pipeline, run_pipeline, translate_back
 from rmc.compiler.passes.encode_motion import EncodeMotion
@@ -109,3 +109,90 @@ def test_encode_motion_means_definition_2(spec, data):
              or (not now[a.activation] and not now[a.completion] and then[a.completion])) for a in m.actions)
     assert env_ok == legal_env
     assert sys_ok == all(then[r.target] in adj[then[r.region]] for r in m.robots)
+
+
+# ------------------------------------------------------------------ add-deadlock-memory invariants
+
+@st.composite
+def deadlock_specs(draw):
+    """encode-motion output of a random map with 1-3 robots, singleton and pairwise deadlock inputs."""
+    from rmc.compiler.ir import PairDeadlock
+
+    spec = draw(motions())
+    singleton = draw(st.booleans())
+    robots = tuple(RobotMotion(r.name, r.region, r.target, f"{r.name}.blocked" if singleton else None)
+                   for r in spec.motion.robots)
+    pairs = tuple(PairDeadlock(a.name, b.name, f"{a.name}.{b.name}.blocked")
+                  for a, b in itertools.combinations(robots, 2))
+    extra = [Variable(r.blocked, ENV) for r in robots if r.blocked] + [Variable(p.blocked, ENV) for p in pairs]
+    spec = Spec(spec.name, spec.variables + tuple(extra),
+                motion=Motion(robots, spec.motion.actions, spec.motion.regions, spec.motion.adjacency, pairs))
+    return EncodeMotion().apply(spec)[0]
+
+
+@settings(max_examples=80, deadline=None)
+@given(spec=deadlock_specs(), data=st.data())
+def test_add_deadlock_memory_means_eqs_2_to_5(spec, data):
+    from rmc.compiler.passes.add_deadlock_memory import AddDeadlockMemory
+
+    out, inverse = AddDeadlockMemory().apply(spec)
+    assert validate(out) == [] and out.passes[-1] == "add-deadlock-memory"
+    if not spec.motion.deadlock_inputs:   # nothing can block: the pass changes nothing
+        assert out.variables == spec.variables and out.formula_count() == spec.formula_count()
+        return
+    m = out.motion
+    d = max(len(ns) for _, ns in m.adjacency)
+    assert all(len(r.memory) == d for r in m.robots) and set(inverse.hidden) == {y for r in m.robots for y in r.memory}
+    added = lambda section: [f for f in out.section(section) if f.provenance.origin == "add-deadlock-memory"]
+
+    def value(v: Variable):
+        return data.draw(st.sampled_from(v.domain)) if v.domain else data.draw(st.booleans())
+
+    now, then = states(out, value), states(out, value)
+    sys_ok = all(evaluate(f.expr, now, then) for f in added("sys_safety"))
+    env_ok = all(evaluate(f.expr, now, then) for f in added("env_safety"))
+
+    def rises(x):
+        return not now[x] and then[x]
+
+    def stays(r):
+        return now[r.region] == then[r.region]
+
+    def stuck_slot(r):   # the slot of the transition robot r is stuck on, when it stays put
+        here = now[r.region]
+        return m.slots(here).index(now[r.target]) if stays(r) and now[r.target] in m.slots(here) else None
+
+    expected = True
+    for r in m.robots:
+        here_next = then[r.region]
+        slots = m.slots(here_next)
+        for k, y in enumerate(r.memory):
+            if then[y] and k >= len(slots):
+                expected = False                                    # slot unused in this region
+            if then[y] and k < len(slots) and then[r.target] in (here_next, slots[k]):
+                expected = False                                    # (2)
+            if now[y] and stays(r) != then[y]:
+                expected = False                                    # (3) held, cleared on leaving
+            edges = ([rises(r.blocked)] if r.blocked else []) + [
+                rises(p.blocked) for p in m.pairs if r.name in (p.first, p.second)]
+            if not now[y] and not any(edges) and then[y]:
+                expected = False                                    # (5)
+        if r.blocked and rises(r.blocked) and stuck_slot(r) is not None and not then[r.memory[stuck_slot(r)]]:
+            expected = False                                        # (3) set
+    for p in m.pairs:
+        if rises(p.blocked):
+            ok = False
+            for name in (p.first, p.second):
+                r = m.robot(name)
+                k = stuck_slot(r)
+                ok |= k is None or then[r.memory[k]]
+            expected &= ok                                          # (4)
+    assert sys_ok == expected
+
+    inputs = m.deadlock_inputs
+    env_expected = sum(then[x] for x in inputs) <= 1 and all(
+        not then[p.blocked] or then[m.robot(p.second).region] in m.adj(then[m.robot(p.first).region])
+        for p in m.pairs)
+    assert env_ok == env_expected
+    assert [f.expr for f in added("env_liveness")] == [Not(Var(x)) for x in inputs]
+    assert [f.expr for f in added("sys_init")] == [Not(Var(y)) for r in m.robots for y in r.memory]

@@ -47,7 +47,7 @@ def test_mutated_examples_give_diagnostics_only(tmp_path_factory, capsys, exampl
     target = next(folder.glob(f"*.{which}"))
     target.write_text(mutate(target.read_text(), seed, count))
     mission = next(folder.glob("*.rml"))
-    for argv in (["check", str(mission)], ["fmt", str(target)], ["export", str(mission), "--format", "slugsin"]):
+    for argv in (["check", str(mission), "--no-revision"], ["fmt", str(target)], ["export", str(mission), "--format", "slugsin"]):
         code = main(argv)
         _, err = capsys.readouterr()
         assert code in (0, 1), f"exit {code} for {argv}:\n{err}"

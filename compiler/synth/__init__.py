@@ -18,7 +18,7 @@ import time
 import warnings
 from dataclasses import dataclass, field
 
-from ..ir import Spec
+from ..ir import Formula, Spec
 from .machine import (COUNTERSTRATEGY, MAX_EDGES, MAX_STATES, STRATEGY, Machine, MachineTooLarge,
                       Node)
 
@@ -56,7 +56,7 @@ class Synthesis:
 
 def synthesize(spec: Spec, *, robotics_init: bool = False, strategy: bool = False,
                counterstrategy: bool = False, max_states: int = MAX_STATES,
-               max_edges: int = MAX_EDGES) -> Synthesis:
+               max_edges: int = MAX_EDGES, recover: tuple[Formula, ...] = ()) -> Synthesis:
     """Solve the GR(1) game of `spec` (enumerations allowed) and extract what is asked.
 
     `robotics_init` is slugs's `--sysInitRoboticsSemantics`: every state allowed by both initial
@@ -65,6 +65,8 @@ def synthesize(spec: Spec, *, robotics_init: bool = False, strategy: bool = Fals
     `SymbolicStrategy`; with `counterstrategy`, an unrealizable one gets the environment's machine.
     An explicit machine beyond `max_states` states or `max_edges` transitions raises
     `MachineTooLarge` (nothing else is lost: solve again without extraction).
+    `recover` names env safety formulas of `spec` whose violation the strategy should also answer
+    where it can (recovery, see `SymbolicStrategy`); the machine then has `recovery` set.
     """
     from ..encoding import encode_spec
     from .bdd import Game
@@ -83,7 +85,16 @@ def synthesize(spec: Spec, *, robotics_init: bool = False, strategy: bool = Fals
         from .strategy import SymbolicStrategy, extract
 
         t2 = time.perf_counter()
-        symbolic = SymbolicStrategy(game, solution.Z, solution.rings)
+        tolerated = None
+        if recover:
+            from ..encoding import encode_expr
+
+            skip = {encode_expr(f.expr, spec) if boolean is not spec else f.expr for f in recover}
+            tolerated = game.bdd.true
+            for f in boolean.env_safety:
+                if f.expr not in skip:
+                    tolerated &= game.translate(f.expr)
+        symbolic = SymbolicStrategy(game, solution.Z, solution.rings, tolerated)
         machine = extract(symbolic, robotics_init=robotics_init, max_states=max_states,
                           max_edges=max_edges)
         stats["extract_seconds"] = time.perf_counter() - t2

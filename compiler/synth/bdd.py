@@ -64,6 +64,10 @@ class Game:
     names: dict[str, tuple[str, str]] = field(default_factory=dict)  # spec bit -> (current, next)
     _swap: dict[str, str] = field(default_factory=dict)
 
+    def translate(self, expr: Expr) -> Function:
+        """A BDD of an expression over the spec's bits (current and next)."""
+        return _Translator(self.bdd, self.names).expr(expr)
+
     # ------------------------------------------------------------------ construction
 
     @classmethod

@@ -421,8 +421,11 @@ class _Checker:
                     continue
                 seen[x2] = s
                 if not self._holds(moves, vals[s], nx):
-                    self.p.add(f"{self.node(u)} has successor {s} for env move "
-                               f"[{self.show(x2, m.inputs, PRIME)}], which env safety forbids")
+                    if m.recovery:   # an answer to a broken assumption: no run that counts uses it
+                        edges.pop()
+                    else:
+                        self.p.add(f"{self.node(u)} has successor {s} for env move "
+                                   f"[{self.show(x2, m.inputs, PRIME)}], which env safety forbids")
                 else:
                     legal += 1
                 if not self._holds(answers, vals[s], nx):

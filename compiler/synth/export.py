@@ -7,7 +7,8 @@ JSON schema (keys sorted, deterministic)::
      "spec": NAME, "inputs": [BIT, ...], "outputs": [BIT, ...],
      "robotics_init": BOOL, "initial": [NODE, ...], "initial_input": null | [0|1, ...],
      "nodes": [{"rank": [INT, ...], "state": [0|1, ...], "successors": [NODE, ...],
-                "env_move": null | [0|1, ...]}, ...]}
+                "env_move": null | [0|1, ...]}, ...],
+     "recovery": true}      (only for strategies with recovery; absent means false)
 
 `state` lists the values of `inputs + outputs` in order; node i is the i-th entry of `nodes`. The meaning
 of `rank`, `env_move` and `initial_input` is that of `rmc.compiler.synth.machine`.
@@ -50,6 +51,8 @@ def to_json(machine: Machine) -> str:
         "nodes": [{"rank": list(n.rank), "state": _bits(n.valuation), "successors": list(n.successors),
                    "env_move": None if n.env_move is None else _bits(n.env_move)} for n in machine.nodes],
     }
+    if machine.recovery:
+        doc["recovery"] = True
     return json.dumps(doc, sort_keys=True, separators=(",", ":")) + "\n"
 
 
@@ -64,7 +67,8 @@ def from_json(text: str, spec: Spec) -> Machine:
                       for n in doc["nodes"])
         return Machine(doc["kind"], spec, tuple(doc["inputs"]), tuple(doc["outputs"]), nodes,
                        tuple(doc["initial"]), doc["robotics_init"],
-                       None if doc["initial_input"] is None else tuple(bool(b) for b in doc["initial_input"]))
+                       None if doc["initial_input"] is None else tuple(bool(b) for b in doc["initial_input"]),
+                       bool(doc.get("recovery", False)))
     except (ValueError, KeyError, TypeError, AssertionError) as exc:
         raise DiagnosticError(Diagnostic.error(
             "E0801", f"not a valid strategy file: {exc}",

@@ -11,7 +11,10 @@ A node is a state (x, y) plus the memory `rank == (j,)`: the index of the system
 For every next input x' with ρe(x, y, x') the node has exactly one successor whose inputs are x', and
 every successor (x', y') satisfies ρs(x, y, x', y'). Initial nodes satisfy θe ∧ θs; with the default
 semantics there is one for every x ⊨ θe, with `robotics_init` there is one for every (x, y) ⊨ θe ∧ θs.
-Every infinite run that satisfies all environment goals satisfies all system goals.
+Every infinite run that satisfies all environment goals satisfies all system goals. A strategy with
+`recovery` also has successors for some inputs that ρe forbids (at most one per input, each legal for
+ρs): the answers to an environment that breaks an assumption it was asked to keep (the mined ones of
+Algorithm 1); runs that break assumptions infinitely often carry no guarantee.
 
 **Counterstrategy** (`kind == "counterstrategy"`, the environment's winning strategy, as slugs's
 `--counterStrategy`). A node is a state (x, y) plus `rank == (j, i, r)`: the system goal j the
@@ -55,6 +58,7 @@ class Machine:
     initial: tuple[int, ...]
     robotics_init: bool = False
     initial_input: tuple[bool, ...] | None = None   # counterstrategies, default semantics
+    recovery: bool = False                          # strategies: also answers some forbidden inputs
 
     def __post_init__(self) -> None:
         assert self.kind in (STRATEGY, COUNTERSTRATEGY), self.kind

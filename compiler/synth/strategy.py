@@ -33,21 +33,35 @@ class SymbolicStrategy:
     by ρe exactly one next output, legal for ρs and taken from the first ring (m, i) that offers
     a move to (G_j ∧ Z') ∨ Y[m]' ∨ (¬A_i ∧ X[m][i]'). `next_goal(j, k)` is the set of
     transitions after which goal k is pursued; `move` evaluates the strategy on one state.
+
+    Recovery (Sect. 3.2 of DeCastro et al. 2015, after Wong, Ehlers, Kress-Gazit 2014): with
+    `tolerated`, a weaker environment relation (ρe without some assumptions), the strategy also
+    answers the inputs that only `tolerated` allows, with the first ring move that exists, so a
+    play that breaks those assumptions now and then stays in Z whenever it can.
     """
 
-    def __init__(self, game: Game, Z: Function, rings: list[Rings]):
+    def __init__(self, game: Game, Z: Function, rings: list[Rings], tolerated: Function | None = None):
         assert len(rings) == len(game.sys_goals)
         self.game = game
         self.Z = Z
         self.rings = rings
+        self.tolerated = tolerated
         self._relation: dict[int, Function] = {}
         self._env = None
 
     @property
     def env_trans(self) -> Function:
+        """ρe, the environment moves the strategy must answer."""
         if self._env is None:
             self._env = self.game.env_trans_all()
         return self._env
+
+    @property
+    def answered(self) -> Function:
+        """The environment moves the strategy answers: ρe, and with recovery also the moves of the
+        weaker `tolerated` relation (ρe without the assumptions that may be violated) wherever a
+        legal move back into Z exists."""
+        return self.env_trans if self.tolerated is None else self.env_trans | self.tolerated
 
     def relation(self, j: int) -> Function:
         """F_j(x, y, x', y'): deterministic in y', defined on Z ∧ ρe (cached)."""
@@ -75,6 +89,9 @@ class SymbolicStrategy:
                 covered |= offered
         domain = self.Z & self.env_trans
         assert (domain & ~covered) == bdd.false, "every state of Z has a move for every input"
+        if self.tolerated is not None:
+            # recovery: moves that break an assumption get an answer where some ring offers one
+            domain = domain | (self.Z & self.tolerated & ~self.env_trans & covered)
         choice = choice & domain
         for c in g.sys_trans:
             choice &= c
@@ -156,7 +173,7 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_stat
     # per (j, k): the transitions that pursue j now and k next
     steps: dict[tuple[int, int], Function] = {}
     for j in range(n_goals):
-        F = strategy.relation(j) & strategy.env_trans
+        F = strategy.relation(j) & strategy.answered
         for k in range(n_goals):
             T = F & strategy.next_goal(j, k) if n_goals > 1 else F
             if T != bdd.false:
@@ -227,7 +244,7 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_stat
     nodes = tuple(Node(valuations[n], (ranks[n],), tuple(dst_list[bounds[n]:bounds[n + 1]]))
                   for n in range(count))
     return Machine(STRATEGY, g.spec, g.inputs, g.outputs, nodes, tuple(range(n_init)),
-                   robotics_init=robotics_init)
+                   robotics_init=robotics_init, recovery=strategy.tolerated is not None)
 
 
 def _count(bdd, u: Function, nvars: int) -> int:

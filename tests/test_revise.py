@@ -1,0 +1,263 @@
+"""Revision of deadlock assumptions (Algorithm 1): the corridor, the examples, the authors' ring5
+encoding, the CLI (`rmc check`, `rmc explain`, the figure), and the diagnostics when revision cannot help.
+Every revised spec's strategy is extracted and passed through the independent checker."""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+
+import pytest
+
+from rmc.compiler.cli import main
+from rmc.compiler.consistency import implies, keeps_environment_moving
+from rmc.compiler.driver import compile_spec
+from rmc.compiler.explain import GREEN, RED, YELLOW, sentence, transition_colours
+from rmc.compiler.ir import And, Eq, Formula, Implies, Next, Not, Var, conj, disj
+from rmc.compiler.passes.add_deadlock_memory import stay
+from rmc.compiler.revise import AGAIN, NEVER, revise, without_deadlock
+from rmc.compiler.synth import synthesize
+from rmc.compiler.synth.check import check
+from conftest import EXAMPLES, REPO
+
+CORRIDOR = REPO / "tests" / "data" / "corridor"
+
+
+@pytest.fixture(autouse=True)
+def at_repository_root(monkeypatch):
+    monkeypatch.chdir(REPO)
+
+
+@lru_cache(maxsize=None)
+def revised(path: str):
+    compiled = compile_spec(path)
+    return compiled, revise(compiled.spec)
+
+
+def strategy_is_checked(spec) -> int:
+    result = synthesize(spec, strategy=True)
+    assert result.realizable
+    report = check(result.strategy)
+    assert report.ok, report.problems[:3]
+    return len(result.strategy)
+
+
+# ------------------------------------------------------------------------------------ the corridor
+
+def test_corridor_needs_revision_and_names_the_corridor():
+    compiled, r = revised(str(CORRIDOR / "corridor.rml"))
+    assert not r.realizable_before and r.realizable and r.problem is None
+    texts = [sentence(a) for a in r.assumptions]
+    assert texts and all("the corridor" in t for t in texts), texts
+    assert {(a.robots[0].region, a.robots[0].target) for a in r.assumptions} >= {
+        ("corridor", "room_b"), ("corridor", "room_a")}
+    assert strategy_is_checked(r.spec) > 0
+
+
+def test_corridor_assumptions_are_all_needed():
+    compiled, r = revised(str(CORRIDOR / "corridor.rml"))
+    for a in r.assumptions:
+        rest = [b.formula(compiled.spec) for b in r.assumptions if b != a]
+        assert not synthesize(compiled.spec.with_added(env_safety=rest)).realizable, sentence(a)
+
+
+def test_corridor_without_dynamic_obstacles_needs_nothing():
+    compiled, r = revised(str(CORRIDOR / "corridor_no_obstacles.rml"))
+    assert compiled.spec.motion.deadlock_inputs == ()
+    assert r.realizable_before and r.realizable and r.assumptions == () and r.iterations == 0
+    assert all(not robot.memory for robot in compiled.spec.motion.robots)
+
+
+def test_mined_assumptions_keep_the_environment_moving():
+    compiled, r = revised(str(CORRIDOR / "corridor.rml"))
+    for a in r.assumptions:
+        assert keeps_environment_moving(compiled.spec, a.expr(compiled.spec)).ok
+
+
+def test_an_assumption_that_stops_the_environment_is_rejected():
+    compiled = compile_spec(CORRIDOR / "corridor.rml")
+    spec = compiled.spec
+    forced = spec.with_added(env_safety=[Formula(Implies(Eq("bot.region", "corridor"), Next(Var("bot.blocked"))))])
+    verdict = keeps_environment_moving(forced, Not(Next(Var("bot.blocked"))))
+    assert not verdict.ok and verdict.witness is not None
+
+
+# ------------------------------------------------------------------------------------ examples
+
+@pytest.mark.parametrize("name", ["example1", "quadrotors", "garbage_collection"])
+def test_examples_are_realizable_after_revision_with_checked_strategies(name):
+    compiled, r = revised(str(EXAMPLES / name / f"{name}.rml"))
+    assert r.realizable and r.problem is None
+    assert r.realizable_before == (name == "example1")
+    strategy_is_checked(r.spec)
+    colours = transition_colours(r, compiled.spec)
+    assert set(colours.values()) <= {GREEN, YELLOW, RED}
+    if r.assumptions:
+        assert RED in colours.values() or YELLOW in colours.values()
+        assert all(a.kind in (NEVER, AGAIN) for a in r.assumptions)
+        assert any("the hall moving toward the living room" in sentence(a) for a in r.assumptions) \
+            or name != "garbage_collection"
+
+
+def test_unrealizable_without_any_deadlock_names_the_goal(tmp_path):
+    (tmp_path / "corridor.rmap").write_text((CORRIDOR / "corridor.rmap").read_text())
+    mission = tmp_path / "stuck.rml"
+    mission.write_text("mission stuck\nuse map \"corridor.rmap\"\nrobot bot is a holonomic starting in room_a\n"
+                       "dynamic obstacles\nbot patrols room_a and room_b\nbot avoids corridor\n")
+    compiled = compile_spec(mission)
+    r = revise(compiled.spec)
+    assert not r.realizable and r.problem is not None and r.problem.code == "E0901"
+    text = r.problem.render()
+    assert "stuck.rml:5" in text and "cannot be met" in text
+    assert not synthesize(without_deadlock(compiled.spec)).realizable
+
+
+# ------------------------------------------------------------------------------------ the CLI
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_explain_json(capsys):
+    code, out, err = run(capsys, "explain", CORRIDOR / "corridor.rml", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["realizable"] is True and data["realizable_before_revision"] is False
+    assert data["iterations"] >= 1 and data["memory_propositions"] == 3
+    for r in data["revisions"]:
+        assert set(r) >= {"text", "robot", "region", "target", "kind"}
+        assert r["robot"] == "bot" and r["kind"] in ("never", "again") and r["protects"]
+
+
+def test_explain_table(capsys):
+    code, out, err = run(capsys, "explain", CORRIDOR / "corridor.rml")
+    assert code == 0, err
+    assert "Mined assumptions" in out and "Deadlock should not occur" in out and "not allowed" in out
+
+
+def test_check_reports_revision_fields(capsys):
+    code, out, err = run(capsys, "check", CORRIDOR / "corridor.rml", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["realizable_before_revision"] is False and data["realizable"] is True
+    assert data["revisions"] == len(data["revision_sentences"]) > 0
+    assert data["memory_propositions"] == 3
+    assert data["propositions"] == {"env": 3, "sys": 5, "total": 8}
+
+
+def test_explain_unrealizable_is_a_diagnostic(capsys, tmp_path):
+    (tmp_path / "corridor.rmap").write_text((CORRIDOR / "corridor.rmap").read_text())
+    mission = tmp_path / "stuck.rml"
+    mission.write_text("mission stuck\nuse map \"corridor.rmap\"\nrobot bot is a holonomic starting in room_a\n"
+                       "dynamic obstacles\nbot patrols room_a and room_b\nbot avoids corridor\n")
+    code, out, err = run(capsys, "explain", mission)
+    assert code == 1 and "E0901" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("suffix", [".png", ".svg"])
+def test_figure_is_written(capsys, tmp_path, suffix):
+    target = tmp_path / f"revisions{suffix}"
+    code, out, err = run(capsys, "explain", CORRIDOR / "corridor.rml", "--figure", target)
+    assert code == 0, err
+    data = target.read_bytes()
+    assert len(data) > 5_000
+    assert data.startswith(b"\x89PNG") if suffix == ".png" else b"<svg" in data[:2000]
+    if suffix == ".svg":   # red markers for the corridor transitions, and the same file every time
+        assert b"#d62728" in data
+        again = tmp_path / "again.svg"
+        assert run(capsys, "explain", CORRIDOR / "corridor.rml", "--figure", again)[0] == 0
+        assert again.read_bytes() == data
+
+
+def test_figure_format_is_checked(capsys, tmp_path):
+    code, out, err = run(capsys, "explain", CORRIDOR / "corridor.rml", "--figure", tmp_path / "x.gif")
+    assert code == 1 and ".png" in err and "Traceback" not in err
+
+
+def test_obstacles_need_the_baseline(capsys):
+    code, out, err = run(capsys, "check", CORRIDOR / "corridor.rml", "--obstacles", "2")
+    assert code == 1 and "--baseline separation" in err
+
+
+# ------------------------------------------------------------------------ the authors' ring5 encoding
+
+def ring5_theirs(spec):
+    """The authors' added assumptions in rmc's names: no singleton deadlock in L, D or R."""
+    return [Formula(Implies(Next(Eq(f"{r}.region", q)), Not(Next(Var(f"{r}.blocked")))))
+            for r in ("rob1", "rob2") for q in "LDR"]
+
+
+def ring5_implicit(spec):
+    """What the authors' encoding builds in: a robot that remembers a deadlock in a region is not
+    blocked again (alone or with the other robot) until it leaves that region."""
+    m = spec.motion
+    out = []
+    for r in m.robots:
+        xs = [r.blocked] + [p.blocked for p in m.pairs if r.name in (p.first, p.second)]
+        out.append(Formula(Implies(And((stay(m, r), disj(Var(y) for y in r.memory))),
+                                   conj(Not(Next(Var(x))) for x in xs))))
+    return out
+
+
+def test_ring5_against_the_authors_encoding(shared):
+    from rmc.compiler.parser.slugsin import read_slugsin_file
+
+    folder = shared / "benchmarks" / "deadlock"
+    assert not synthesize(read_slugsin_file(folder / "two_robots_ring5.slugsin")).realizable
+    assert synthesize(read_slugsin_file(folder / "two_robots_ring5_with_added_assumptions.slugsin")).realizable
+
+    compiled, r = revised(str(EXAMPLES / "ring5" / "ring5.rml"))
+    spec = compiled.spec
+    assert not r.realizable_before and r.realizable
+    strategy_is_checked(r.spec)
+    ours = conj(a.expr(spec) for a in r.assumptions)
+    theirs = conj(f.expr for f in ring5_theirs(spec))
+    built_in = conj(f.expr for f in ring5_theirs(spec) + ring5_implicit(spec))
+    # Their assumptions do not suffice in rmc's encoding, where a second deadlock in the same region
+    # visit is the environment's to cause; with what their encoding builds in, they do.
+    assert not synthesize(spec.with_added(env_safety=ring5_theirs(spec))).realizable
+    assert synthesize(spec.with_added(env_safety=ring5_theirs(spec) + ring5_implicit(spec))).realizable
+    # Neither set implies the other: rmc allows deadlock in L, D and R on some transitions, the
+    # authors allow it anywhere in B and T.
+    assert not implies(spec, theirs, ours) and not implies(spec, ours, theirs)
+    assert not implies(spec, built_in, ours) and not implies(spec, ours, built_in)
+
+
+# ------------------------------------------------------------------------------------ recovery
+
+def test_recovery_answers_a_broken_assumption():
+    compiled, r = revised(str(CORRIDOR / "corridor.rml"))
+    plain = synthesize(r.spec, strategy=True).strategy
+    machine = synthesize(r.spec, strategy=True, recover=r.mined).strategy
+    assert machine.recovery and not plain.recovery
+    assert check(machine).ok
+    assert len(r.mined) == len(r.assumptions)
+    # the robot in the corridor heading for room_b gets blocked although it was promised not to be:
+    # the recovering strategy still answers (it turns back), the plain one has no move for that input
+    from rmc.compiler.encoding import decode_valuation
+
+    def broken_answers(m):
+        found = 0
+        for node in m.nodes:
+            now = decode_valuation(r.spec, m.assignment(m.nodes.index(node)))
+            if not (now["bot.region"] == "corridor" and now["bot.target"] == "room_b" and not now["bot.blocked"]):
+                continue
+            for s in node.successors:
+                nxt = decode_valuation(r.spec, m.assignment(s))
+                if nxt["bot.blocked"] and nxt["bot.region"] == "corridor":
+                    assert nxt["bot.target"] == "room_a"
+                    found += 1
+        return found
+
+    assert broken_answers(machine) > 0 and broken_answers(plain) == 0
+
+
+def test_explain_writes_the_recovering_strategy(capsys, tmp_path):
+    target = tmp_path / "strategy.json"
+    code, out, err = run(capsys, "explain", CORRIDOR / "corridor.rml", "--strategy", target, "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["strategy_checked"] is True and data["recovery_edges"] > 0
+    assert json.loads(target.read_text())["recovery"] is True
