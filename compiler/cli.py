@@ -151,7 +151,7 @@ def _cmd_explain(args) -> int:
                                              recover=revision.mined)
         _write_machine(result.strategy, args.strategy, revision.spec)
         summary.update({k: v for k, v in machine_fields.items() if k.startswith("strategy")})
-        summary["recovery_edges"] = _recovery_edges(result)
+        summary["recovery_edges"] = result.stats["recovery_edges"]
     if args.figure:
         from .figure import draw_revisions
 
@@ -162,22 +162,6 @@ def _cmd_explain(args) -> int:
         _print_diagnostics([revision.problem])
         return EXIT_USER
     return EXIT_OK
-
-
-def _recovery_edges(result) -> int:
-    """Transitions of a recovering strategy that answer an input breaking a mined assumption."""
-    from .ir import evaluate
-
-    machine = result.strategy
-    moves = [f.expr for f in machine.spec.env_safety]
-    count = 0
-    for node in machine.nodes:
-        now = dict(zip(machine.variables, node.valuation))
-        for s in node.successors:
-            nxt = dict(zip(machine.variables, machine.nodes[s].valuation))
-            if not all(evaluate(e, now, nxt) for e in moves):
-                count += 1
-    return count
 
 
 def _memory_count(spec) -> int:

@@ -15,7 +15,8 @@ from rmc.compiler.passes.encode_motion import EncodeMotion
 from rmc.compiler.printers import print_ltl
 from conftest import EXAMPLES, REPO
 
-MISSIONS = sorted(p.relative_to(REPO) for p in EXAMPLES.glob("*/*.rml"))
+MISSIONS = sorted(p.relative_to(REPO) for p in EXAMPLES.glob("*/*.rml")) + sorted(
+    p.relative_to(REPO) for p in (REPO / "tests" / "data" / "corridor").glob("*.rml"))   # small maps
 
 
 @pytest.fixture(autouse=True)

@@ -42,7 +42,7 @@ class Synthesis:
     encoding); `bdd_nodes_peak` is CUDD's peak number of live nodes; `stats` has the iteration
     counts (`z_iterations`, `y_iterations`, `x_iterations`), `reorderings`, `reordering_seconds` and
     phase times (`build_seconds`, `solve_seconds`, `extract_seconds`, `counter_seconds`), and the
-    machine sizes (`strategy_states`, `counterstrategy_states`).
+    machine sizes (`strategy_states`, `counterstrategy_states`, and `recovery_edges` with recovery).
     """
 
     realizable: bool
@@ -96,7 +96,7 @@ def synthesize(spec: Spec, *, robotics_init: bool = False, strategy: bool = Fals
                     tolerated &= game.translate(f.expr)
         symbolic = SymbolicStrategy(game, solution.Z, solution.rings, tolerated)
         machine = extract(symbolic, robotics_init=robotics_init, max_states=max_states,
-                          max_edges=max_edges)
+                          max_edges=max_edges, stats=stats)
         stats["extract_seconds"] = time.perf_counter() - t2
         stats["strategy_states"] = len(machine)
     if not solution.realizable and counterstrategy:

@@ -159,11 +159,13 @@ def initial_states(strategy: SymbolicStrategy, robotics_init: bool) -> Function:
 
 
 def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_states: int = MAX_STATES,
-            max_edges: int = MAX_EDGES) -> Machine:
+            max_edges: int = MAX_EDGES, stats: dict | None = None) -> Machine:
     """The explicit strategy of machine.py: nodes (state, (j,)) reachable from the initial states
     under `relation(j)`, the goal counter advancing as slugs's.
 
-    The sizes are counted symbolically first: `MachineTooLarge` when they exceed the limits."""
+    The sizes are counted symbolically first: `MachineTooLarge` when they exceed the limits.
+    With recovery, `stats["recovery_edges"]` receives the number of transitions that answer an
+    input ρe forbids."""
     g = strategy.game
     bdd = g.bdd
     n_goals = len(g.sys_goals)
@@ -203,6 +205,8 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_stat
     edges = sum(_count(bdd, E, 2 * width) for E in taken.values())
     if states > max_states or edges > max_edges:
         raise MachineTooLarge(STRATEGY, states, edges, max_states, max_edges)
+    if stats is not None and strategy.tolerated is not None:
+        stats["recovery_edges"] = sum(_count(bdd, E & ~strategy.env_trans, 2 * width) for E in taken.values())
 
     # list nodes: layer by layer, goal by goal, states in increasing order of their bits
     columns = {v: c for c, v in enumerate(current)}
