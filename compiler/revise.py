@@ -188,7 +188,9 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
                         rejected.append((c, verdict.reason))
             if accepted:
                 break
-        say(f"iteration {iterations}: {len(candidates)} new candidate(s), {len(accepted)} added")
+        size = len(result.counterstrategy)
+        say(f"iteration {iterations}: {len(candidates)} new candidate(s) from a counterstrategy of "
+            f"{size:,} states, {len(accepted)} added")
         if not accepted:
             problem = _diagnose(spec, robotics_init, rejected)
             break
@@ -198,11 +200,13 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
 
     pruned: list[Assumption] = []
     if result.realizable and prune and kept:
+        trials = _Trials(spec, kept, robotics_init)
+        assert trials.realizable(kept)
         # `never` ones first: dropping them keeps the weaker `again` ones where both would do
         order = [a for a in reversed(kept) if a.kind == NEVER] + [a for a in reversed(kept) if a.kind == AGAIN]
         for a in order:
             trial = [b for b in kept if b != a]
-            if solve(_with_assumptions(spec, trial, None)).realizable:
+            if trials.realizable(trial):
                 kept = trial
                 pruned.append(a)
         if pruned:
@@ -212,6 +216,32 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
         result = solve(final, counterstrategy=not result.realizable)
     return Revision(final, realizable_before, result.realizable, iterations, tuple(kept), tuple(rejected),
                     tuple(pruned), result, problem, time.perf_counter() - t0)
+
+
+class _Trials:
+    """Realizability of the spec under subsets of a set of assumptions, in one BDD manager: the game
+    is built once, each assumption translated once, and each νZ starts from the winning region of the
+    last realizable trial. Valid when every trial's set is within that trial's set (pruning only
+    removes), since a weaker environment has a smaller winning region."""
+
+    def __init__(self, spec: Spec, assumptions, robotics_init: bool):
+        from .encoding import encode_expr, encode_spec
+        from .synth.bdd import Game
+
+        boolean = spec if all(v.is_bool for v in spec.variables) else encode_spec(spec)
+        self.game = Game.build(boolean)
+        self.parts = {a: self.game.translate(encode_expr(a.expr(spec), spec)) for a in assumptions}
+        self.robotics_init = robotics_init
+        self.Z = None
+
+    def realizable(self, subset) -> bool:
+        from .synth.gr1 import solve
+
+        game = self.game.with_env_safety([self.parts[a] for a in subset])
+        solution = solve(game, robotics_init=self.robotics_init, start=self.Z)
+        if solution.realizable:
+            self.Z = solution.Z
+        return solution.realizable
 
 
 # ------------------------------------------------------------------------------------ diagnosis

@@ -8,6 +8,7 @@ from __future__ import annotations
 import doctest
 import importlib
 import itertools
+from dataclasses import replace
 from functools import lru_cache
 
 import pytest
@@ -489,3 +490,21 @@ def test_size_limits_raise_before_listing():
     assert (info.value.states, info.value.edges) == (states, edges)
     with pytest.raises(MachineTooLarge):
         solve(spec, strategy=True, max_edges=edges - 1)
+
+
+@settings(max_examples=60, deadline=None)
+@given(s=random_specs(), cut=st.integers(0, 3))
+def test_warm_start_from_a_stronger_environment_reaches_the_same_fixpoint(s, cut):
+    """νZ started from the winning region of the game with more env safety gives the winning
+    region of the game with less (used when pruning mined assumptions)."""
+    from rmc.compiler.synth.bdd import Game
+    from rmc.compiler.synth.gr1 import solve
+
+    weak = replace(s, env_safety=s.env_safety[:cut])
+    game = Game.build(weak)
+    strong = game.with_env_safety([game.translate(f.expr) for f in s.env_safety[cut:]])
+    Z_strong = solve(strong, stop_early=False).Z
+    plain = solve(game, stop_early=False)
+    warm = solve(game, stop_early=False, start=Z_strong)
+    assert warm.Z == plain.Z and warm.realizable == plain.realizable
+    assert (plain.Z & ~Z_strong) == game.bdd.false

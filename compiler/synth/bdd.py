@@ -68,6 +68,22 @@ class Game:
         """A BDD of an expression over the spec's bits (current and next)."""
         return _Translator(self.bdd, self.names).expr(expr)
 
+    def with_env_safety(self, extra: list[Function]) -> Game:
+        """The same game with more environment safety (conjuncts over current and next bits), in the
+        same BDD manager, so fixpoints of the two games can be compared and reused."""
+        from dataclasses import replace
+
+        parts = [e for e in extra if e != self.bdd.true]
+        if not parts:
+            return self
+        added = self.bdd.true
+        for e in parts:
+            added &= e
+        trans = _quantification_order(self.bdd, list(self.env_trans) + [added], set(self.xp))
+        game = replace(self, env_trans=trans)
+        game._env_schedule, game._env_rest = _schedule(self.bdd, trans, set(self.xp))
+        return game
+
     # ------------------------------------------------------------------ construction
 
     @classmethod

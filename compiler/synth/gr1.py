@@ -68,12 +68,16 @@ def initial_ok(game: Game, Z: Function, robotics_init: bool) -> bool:
 
 
 def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
-          stop_early: bool = True, recycle: bool = True) -> Solution:
+          stop_early: bool = True, recycle: bool = True, start: Function | None = None) -> Solution:
     """The system's winning region (Eq. (1) of BJPPS 2012, transition-based as slugs).
 
     With `rings`, keep the Y and X iterates of the last Z iteration (the strategy's memory).
     With `stop_early`, return as soon as Z loses an initial state (`complete` is then False).
     Without `recycle`, every νX starts from Z (the textbook iteration, for comparison).
+    `start` (default true) is where νZ starts: the winning region of the same game with a stronger
+    environment assumption (more env safety) contains this game's, and every Y_j of this game at it
+    lies within it, so the iteration from there reaches the same greatest fixpoint, usually sooner
+    (Browne et al.).
     """
     bdd = game.bdd
     prime = game.prime
@@ -83,7 +87,7 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
     stats = {"z_iterations": 0, "y_iterations": 0, "x_iterations": 0}
     t0 = time.perf_counter()
 
-    Z = true
+    Z = true if start is None else start
     # previous pass: per goal j, (rows of X per m, whether the last row used the final Y of j)
     previous: list[tuple[list[list[Function]], bool] | None] = [None] * len(game.sys_goals)
     while True:
