@@ -159,3 +159,75 @@ def test_property_directed_region_keeps_the_dilated_robot_free(scene):
     # and F(p, ε) is (free − p)/τ
     u = (R.lookahead - p) / 2.0
     assert np.all(R.G @ u <= R.h + 1e-7)
+
+
+def thin_starts(count, seed=5):
+    """Bounded random polytopes, some far from the origin, each with a thin ellipsoid inside (the
+    kind a segment seed gives)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        n = int(rng.choice([2, 3]))
+        m = int(rng.integers(n + 2, 30))
+        A = rng.normal(size=(m, n))
+        A /= np.linalg.norm(A, axis=1)[:, None]
+        A = np.vstack([A, np.eye(n), -np.eye(n)])
+        b = np.r_[rng.uniform(0.2, 2, m), np.ones(2 * n)]
+        off = rng.normal(size=n) * 10 ** rng.uniform(0, 4)
+        b = b + A @ off
+        u = rng.normal(size=n)
+        u /= np.linalg.norm(u)
+        C = 1e-5 * np.eye(n) + 0.05 * np.outer(u, u)
+        d = off + rng.normal(size=n) * 0.01
+        if np.all(A @ d < b):
+            yield A, b, C, d
+
+
+def test_inscribed_ellipsoid_from_a_thin_start_reaches_the_optimum_and_stays_inside():
+    """A thin start used to jam the interior-point method against a face (a slack at 1e-8 with the
+    gap still 1e-2): it stopped at the iteration limit far from the optimum, once even outside."""
+    for j, (A, b, C0, d0) in enumerate(thin_starts(300)):
+        C, d = iris.inscribed_ellipsoid(A, b, (C0, d0))
+        assert np.all(np.linalg.norm(A @ C, axis=1) + A @ d <= b), j
+        if j % 10 == 0:
+            Cc, dc = iris.inscribed_ellipsoid(A, b)
+            np.testing.assert_allclose(C, Cc, atol=1e-5 * np.abs(Cc).max())
+            np.testing.assert_allclose(d, dc, atol=1e-5 * (1 + np.abs(dc).max()))
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_segment_seed_agrees_with_the_cvxpy_reference(n):
+    """Algorithm 2 seeds IRIS with a segment; the first ellipsoid then starts thin."""
+    obs, bounds = [], (np.vstack([np.eye(n), -np.eye(n)]), np.r_[np.full(n, 20.0), np.zeros(n)])
+    rng = np.random.default_rng(0)
+    while len(obs) < 50:
+        c = rng.uniform(0, 20, n)
+        if np.linalg.norm(c - 10) >= 1.5:
+            h = rng.uniform(0.1, 0.5, n)
+            obs.append(vertices(Box(tuple(c - h), tuple(c + h))))
+    p = np.full(n, 10.0)
+    seg = np.vstack([p, p + np.r_[0.4, np.full(n - 1, 0.2)]])
+    P = iris.free_polytope(obs, bounds, seg, require=seg)
+    R = iris.free_polytope_reference(obs, bounds, seg, require=seg)
+    assert P.sources == R.sources
+    assert P.volume == pytest.approx(R.volume, rel=1e-3)
+
+
+def test_a_warm_start_centred_in_an_obstacle_falls_back_to_the_seed():
+    """The previous step's ellipsoid may be centred where an obstacle is now (a moving robot, a
+    changed map): the start is dropped, not the region, and Algorithm 2 keeps its full look-ahead."""
+    bounds = (np.vstack([np.eye(2), -np.eye(2)]), np.r_[np.full(2, 10.0), np.zeros(2)])
+    old = iris.free_polytope([], bounds, [5.0, 5.0])
+    block = vertices(Box((4.5, 4.5), (5.5, 5.5)))           # now over the old centre
+    seed = [2.0, 2.0]
+    P = iris.free_polytope([block], bounds, seed, start=old)
+    Q = iris.free_polytope([block], bounds, seed)
+    np.testing.assert_allclose(P.C, Q.C, atol=1e-6)
+    np.testing.assert_allclose(P.d, Q.d, atol=1e-6)
+    R = iris.directed_polytope([block], bounds, [2.0, 2.0], [0.5, 0.0], 2.0, 0.2, 0.0, start=old)
+    assert R.factor == 1.0 and R.tried == 1
+
+
+def test_sources_name_obstacles_by_their_place_in_the_list_even_after_an_empty_one():
+    wall = vertices(Box((0.6, 0.0), (0.8, 1.0)))
+    P = iris.free_polytope([np.zeros((0, 2)), wall], unit_box(2), [0.2, 0.5])
+    assert P.sources[4:] == (1,)
