@@ -796,8 +796,8 @@ def directed_polytope(obstacles: Sequence[Any], bounds: tuple[Any, Any], p: Any,
     Tries q = p + ū·s·τ for s in `lookahead`; each try runs IRIS seeded with the segment p–q and
     requiring the dilated robot's shape (the prism circumscribing the cylinder of `radius`,
     `half_height`) at p and at q inside; the first success is returned. `at_p` replaces the sizes
-    required at p (the planner's recovery uses the true sizes there). Raises `SeedInObstacle` when even
-    q = p fails.
+    required at p (the planner's recovery uses the true sizes there; they also apply to q = p).
+    Raises `SeedInObstacle` when even q = p fails.
     """
     p = np.asarray(p, dtype=float)
     u = np.asarray(u_pref, dtype=float)
@@ -806,7 +806,10 @@ def directed_polytope(obstacles: Sequence[Any], bounds: tuple[Any, Any], p: Any,
     for tried, s in enumerate(lookahead, 1):
         q = p + u * (s * tau)
         seed = np.vstack([p, q]) if s > 0 and np.linalg.norm(q - p) > 1e-9 else p
-        req = np.vstack([cylinder_points(p, rp, hp), cylinder_points(q, radius, half_height)])
+        # at s = 0, q is p itself: only the sizes required at p apply (else the recovery's last try
+        # would require the dilated shape at p after all, and a drifted robot could never recover)
+        req = (cylinder_points(p, rp, hp) if seed.ndim == 1 else
+               np.vstack([cylinder_points(p, rp, hp), cylinder_points(q, radius, half_height)]))
         try:
             P = free_polytope(obstacles, bounds, seed, require=req, start=start, **kw)
         except SeedInObstacle as exc:
@@ -815,6 +818,6 @@ def directed_polytope(obstacles: Sequence[Any], bounds: tuple[Any, Any], p: Any,
             continue
         off = cylinder_support(P.A, radius / math.cos(math.pi / SIDES), half_height)
         fb = P.b - off
-        # F(p, ε): p + u τ ∈ free  ⇔  (A τ) u ≤ b' − A p  (p itself is inside by construction)
+        # F(p, ε): p + u τ ∈ free  ⇔  (A τ) u ≤ b' − A p  (p itself is inside unless `at_p` relaxed it)
         return DirectedRegion(P, P.A, fb, q, s, P.A * tau, fb - P.A @ p, tried)
     raise last if last is not None else SeedInObstacle("no look-ahead point")

@@ -95,8 +95,7 @@ class LocalPlanner:
         self.obstacles, self.bounds = _map_obstacles(map, n)
         self._rng = np.random.default_rng(self.settings.seed)
         self._warm: iris.Polytope | None = None
-        self._last = np.zeros(n)
-        self._brake_scale = 1.0
+        self._last: np.ndarray | None = None      # the last feasible reference velocity
 
     @property
     def dilated_radius(self) -> float:
@@ -163,7 +162,7 @@ class LocalPlanner:
                                                 at_p=(m.radius, m.half_height))
             except iris.SeedInObstacle as exc:
                 timing["iris_ms"] = (time.perf_counter() - t) * 1e3
-                return self._brake(p, f"no free region: {exc}", timing, w, t0)
+                return self._brake(v, f"no free region: {exc}", timing, w, t0)
         self._warm = region.polytope
         rows.append((region.G, region.h, "static"))
         timing["iris_ms"] = (time.perf_counter() - t) * 1e3
@@ -173,7 +172,7 @@ class LocalPlanner:
         for j, a in enumerate(others):
             rows.append((hp.G[j:j + 1], hp.h[j:j + 1], f"agent:{a.name or j}"))
         if motion.empty:
-            return self._brake(p, "no reference velocity keeps the tracking error within ε", timing, w, t0)
+            return self._brake(v, "no reference velocity keeps the tracking error within ε", timing, w, t0)
         G = np.vstack([r[0] for r in rows])
         h = np.concatenate([r[1] for r in rows])
         labels = [r[2] for r in rows for _ in range(len(r[1]))]
@@ -181,18 +180,20 @@ class LocalPlanner:
         res = qp.solve(v, w, s.omega, G, h)
         timing["qp_ms"] = (time.perf_counter() - t) * 1e3
         if not res.feasible:
-            return self._brake(p, "Eq. (7) is infeasible", timing, w, t0, region)
+            return self._brake(v, "Eq. (7) is infeasible", timing, w, t0, region)
         self._last = res.x.copy()
-        self._brake_scale = 1.0
         timing["total_ms"] = (time.perf_counter() - t0) * 1e3
         active = tuple(dict.fromkeys(labels[i] for i in res.active))
         return Command(res.x, FEASIBLE, active, timing, w,
                        reason="recovering: true shape required at p" if recovering else "", region=region)
 
-    def _brake(self, p, reason, timing, w, t0, region=None) -> Command:
+    def _brake(self, v, reason, timing, w, t0, region=None) -> Command:
         """Passive safety: slow down along the last feasible reference, reaching rest within the
-        stopping time v/a_max."""
+        stopping time v/a_max. Before any feasible step the robot's own velocity v takes its place:
+        a robot that is moving is slowed down, never told to stop on the spot."""
         m = self.model
+        if self._last is None:
+            self._last = np.array(v, dtype=float)
         speed = float(np.linalg.norm(self._last))
         if speed > 0:
             new_speed = max(0.0, speed - m.max_acceleration * self.settings.dt)

@@ -136,3 +136,37 @@ def test_closed_loop_swap_keeps_true_shapes_apart():
             paths.append(P)
         assert np.min(np.linalg.norm(paths[0] - paths[1], axis=1)) >= 2 * m.radius
     assert np.linalg.norm(np.subtract(z[0].position, goals[0])) < 0.5
+
+
+def test_a_robot_drifted_into_its_margin_backs_off_instead_of_braking_forever():
+    """Within ε of a wall (closer than r + ε, as tracking may leave it) with the goal behind the
+    wall: every look-ahead point fails, and the last try, q = p, must require only the true shape
+    (it used to require the dilated one again, so the robot braked for good)."""
+    m = md.model("holonomic")
+    wall = vertices(Box((1.0, -2.0), (1.4, 2.0)))
+    bounds = (np.vstack([np.eye(2), -np.eye(2)]), np.full(4, 6.0))
+    gap = 0.05                                           # < ε = 0.1
+    z = start_state(m, (1.0 - m.radius - gap, 0.0), (0.0, 0.0))
+    for goal in [(3.0, 0.0), (3.0, 1.5)]:
+        pl = LocalPlanner(m, ([wall], bounds), SET)
+        c = pl.step(z, goal)
+        assert c.status == FEASIBLE and "recovering" in c.reason
+        P = md.simulate(m, z, c.velocity, SET.tau)
+        assert np.all(1.0 - P[:, 0] >= m.radius + gap - 1e-9)          # never nearer the wall
+        assert 1.0 - P[-1, 0] - m.radius >= SET.epsilon - 1e-9          # the margin is back at τ
+    assert c.velocity[1] > 0                                          # and it slides toward the goal
+
+
+def test_braking_before_any_feasible_step_slows_the_robot_down_from_its_own_velocity():
+    m = md.model("holonomic")
+    pl = LocalPlanner(m, None, SET)
+    v = np.array([0.6, 0.0])
+    z = start_state(m, (0.0, 0.0), v)
+    boxed = [Agent((0.3, 0.0), (-1.0, 0.0), 0.35, cooperative=False, name="a"),
+             Agent((-0.3, 0.0), (1.0, 0.0), 0.35, cooperative=False, name="b")]
+    c = pl.step(z, (5.0, 0.0), (), boxed)
+    assert c.status == BRAKING
+    np.testing.assert_allclose(c.velocity, v * (1 - m.max_acceleration * SET.dt / 0.6))
+    P = md.simulate(m, z, c.velocity, SET.tau)
+    ref = np.asarray(z.position) + c.velocity * (np.arange(len(P))[:, None] * md.DT)
+    assert np.max(np.linalg.norm(P - ref, axis=1)) <= SET.epsilon
