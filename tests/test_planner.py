@@ -27,22 +27,40 @@ def start_state(m, p, v, heading=0.0):
     return md.State(tuple(p), tuple(v), heading, (0.0,) * n if n == 3 else None)
 
 
-@pytest.mark.parametrize("name", ["holonomic", "differential_drive", "quadrotor"])
+def scaled_scene(n, k):
+    """`scene` with the obstacle's plan view scaled by k about the origin (the bounds stay)."""
+    lo, hi = np.array([-0.4, 0.6]) * k, np.array([0.4, 1.2]) * k
+    box = vertices(Box(tuple(lo) + ((0.0,) if n == 3 else ()), tuple(hi) + ((3.0,) if n == 3 else ())))
+    return [box], scene(n, None)[1]
+
+
+# per model: the settings and the scale of the encounter (distances ∝ speed · τ). The humanoid walks
+# at 0.1 m/s at most, so it gets a longer horizon, a tighter ε and a scene a third the size.
+GUARANTEE = {
+    "holonomic": (SET, 1.0),
+    "differential_drive": (SET, 1.0),
+    "quadrotor": (SET, 1.0),
+    "humanoid": (Settings(tau=6.0, epsilon=0.05, dt=0.2, repulsion_distance=0.1), 0.3),
+}
+
+
+@pytest.mark.parametrize("name", sorted(GUARANTEE))
 def test_guarantee_on_random_two_agent_encounters(name):
     """One planning step each for two robots on a collision course beside an obstacle: both executed
     trajectories (the controller f over τ) stay within ε of their references and the true shapes never
     touch each other or the obstacle (Sect. 6)."""
     m = md.model(name)
     n = m.dimension
+    st, k = GUARANTEE[name]
     rng = np.random.default_rng(7)
-    obs, bounds = scene(n, rng)
+    obs, bounds = scaled_scene(n, k)
     hit = 0
     for trial in range(12):
         ang = rng.uniform(-0.4, 0.4)
         p1 = np.zeros(n)
-        p1[:2] = [-1.6, -0.2 + rng.uniform(-0.2, 0.2)]
+        p1[:2] = [-1.6 * k, (-0.2 + rng.uniform(-0.2, 0.2)) * k]
         p2 = np.zeros(n)
-        p2[:2] = [1.6 * math.cos(ang), -0.2 + 1.6 * math.sin(ang)]
+        p2[:2] = [1.6 * k * math.cos(ang), (-0.2 + 1.6 * math.sin(ang)) * k]
         if n == 3:
             p1[2] = p2[2] = 1.5
         sp = 0.5 * m.max_speed
@@ -50,22 +68,22 @@ def test_guarantee_on_random_two_agent_encounters(name):
         v1[0] = sp
         v2 = -v1
         z = [start_state(m, p1, v1, 0.0), start_state(m, p2, v2, math.pi)]
-        goals = [p2 + np.r_[2.0, np.zeros(n - 1)], p1 - np.r_[2.0, np.zeros(n - 1)]]
+        goals = [p2 + np.r_[2.0 * k, np.zeros(n - 1)], p1 - np.r_[2.0 * k, np.zeros(n - 1)]]
         cmds = []
         for i in range(2):
             j = 1 - i
-            pl = LocalPlanner(m, (obs, bounds), SET)
-            nb = [Agent(z[j].position, z[j].velocity, m.radius, m.height, SET.epsilon, True, "other")]
+            pl = LocalPlanner(m, (obs, bounds), st)
+            nb = [Agent(z[j].position, z[j].velocity, m.radius, m.height, st.epsilon, True, "other")]
             cmds.append(pl.step(z[i], goals[i], nb, ()))
         if any(c.status != FEASIBLE for c in cmds):
             continue
         hit += 1
         paths = []
         for i in range(2):
-            P = md.simulate(m, z[i], cmds[i].velocity, SET.tau)
+            P = md.simulate(m, z[i], cmds[i].velocity, st.tau)
             t = np.arange(len(P))[:, None] * md.DT
             ref = np.asarray(z[i].position) + cmds[i].velocity * t
-            assert np.max(np.linalg.norm(P - ref, axis=1)) <= SET.epsilon + 1e-9
+            assert np.max(np.linalg.norm(P - ref, axis=1)) <= st.epsilon + 1e-9
             paths.append(P)
         d = paths[0] - paths[1]
         horiz = np.linalg.norm(d[:, :2], axis=1)
@@ -121,21 +139,29 @@ def test_infeasible_step_brakes_along_the_last_velocity():
     assert c.velocity @ first.velocity > 0
 
 
-def test_closed_loop_swap_keeps_true_shapes_apart():
-    m = md.model("holonomic")
-    obs, bounds = scene(2, None)
-    pls = [LocalPlanner(m, (obs, bounds), SET) for _ in range(2)]
-    z = [start_state(m, (-3.0, -0.3), (0.0, 0.0)), start_state(m, (3.0, -0.2), (0.0, 0.0))]
-    goals = [(3.0, -0.3), (-3.0, -0.3)]
-    for _ in range(120):
+@pytest.mark.parametrize("name,steps", [("holonomic", 120), ("humanoid", 200)])
+def test_closed_loop_swap_keeps_true_shapes_apart(name, steps):
+    """Two robots swap places past the obstacle, replanning every dt: the true shapes never touch
+    each other or the obstacle, and the first one arrives."""
+    m = md.model(name)
+    st, k = GUARANTEE[name]
+    obs, bounds = scaled_scene(2, k)
+    lo, hi = obs[0].min(axis=0), obs[0].max(axis=0)
+    pls = [LocalPlanner(m, (obs, bounds), st) for _ in range(2)]
+    z = [start_state(m, (-3.0 * k, -0.3 * k), (0.0, 0.0), 0.0),
+         start_state(m, (3.0 * k, -0.2 * k), (0.0, 0.0), math.pi)]
+    goals = [(3.0 * k, -0.3 * k), (-3.0 * k, -0.3 * k)]
+    for _ in range(steps):
         cmds = [pls[i].step(z[i], goals[i], [Agent(z[1 - i].position, z[1 - i].velocity, m.radius,
-                                                    epsilon=SET.epsilon)]) for i in range(2)]
+                                                    epsilon=st.epsilon)]) for i in range(2)]
         paths = []
         for i in range(2):
-            z[i], P = md.advance(m, z[i], cmds[i].velocity, SET.dt)
+            z[i], P = md.advance(m, z[i], cmds[i].velocity, st.dt)
             paths.append(P)
+            gap = np.maximum(lo - P, 0) + np.maximum(P - hi, 0)
+            assert np.all(np.linalg.norm(gap, axis=1) >= m.radius)
         assert np.min(np.linalg.norm(paths[0] - paths[1], axis=1)) >= 2 * m.radius
-    assert np.linalg.norm(np.subtract(z[0].position, goals[0])) < 0.5
+    assert np.linalg.norm(np.subtract(z[0].position, goals[0])) < 0.5 * k
 
 
 def test_a_robot_drifted_into_its_margin_backs_off_instead_of_braking_forever():
