@@ -22,7 +22,9 @@ Controllers (parameters in `CONTROLLERS`, limits from stdlib/models.json):
   attitude loop (horizontal: tilt, vertical: thrust), small-angle; LQR per axis on (e, ė, a) with
   per-axis saturation (horizontal ±a_max/√2 so the tilt stays within its limit, vertical ±a_max). The
   axes decouple, so γ ≤ (Σ_k γ_k(Δ_k, a₀_k)²)^½ with γ_k a 2D table per axis type; R̂ is the box of
-  Δ = u − v₀ where each γ_k ≤ ε/√3, intersected with the speed limit.
+  Δ = u − v₀ where each γ_k ≤ ε/√3, intersected with the speed limit. While the command stays
+  unsaturated the loop is linear, and the interval of each side is also computed exactly from its
+  unit responses (`_linear_run`): at small ε the table's grid is too coarse for it.
 
 Every motion set is also intersected with the speed limit ‖u‖ ≤ v_max (an inscribed polygon or
 polyhedron). Tables are stored in `data/tracking_errors.json` (rounded up to 0.1 mm, base64 of uint16)
@@ -400,9 +402,9 @@ def motion_set(m: RobotModel, z: State, epsilon: float) -> MotionSet:
     budget = epsilon / math.sqrt(3)
     lo, hi = np.zeros(3), np.zeros(3)
     for k in range(3):
-        gam = t["gamma_h" if k < 2 else "gamma_v"]
-        row = _row_bound(gam, t["a0"], float(a0[k]))
-        interval = _feasible_run(t["dv"], row, budget)
+        axis = "h" if k < 2 else "v"
+        row = _row_bound(t[f"gamma_{axis}"], t["a0"], float(a0[k]))
+        interval = _union(_feasible_run(t["dv"], row, budget), _linear_run(m, axis, float(a0[k]), budget))
         if interval is None:
             return MotionSet(Gs, hs, True)
         # the table is in Δ = v0 − u; u − v0 = −Δ
@@ -410,6 +412,55 @@ def motion_set(m: RobotModel, z: State, epsilon: float) -> MotionSet:
     G = np.vstack([np.eye(3), -np.eye(3)])
     h = np.concatenate([v0 + hi, -(v0 + lo)])
     return MotionSet(np.vstack([G, Gs]), np.concatenate([h, hs]))
+
+
+@lru_cache(maxsize=8)
+def _quad_responses(name: str, axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The unsaturated closed loop of one quadrotor axis is linear in its initial state: over the
+    samples of `HORIZON`, the error is Δ f₁ + a₀ f₂ and the commanded acceleration Δ c₁ + a₀ c₂ for
+    ė(0) = Δ, a(0) = a₀. Returns (f₁, f₂, c₁, c₂)."""
+    K, Ad, Bd = _quad_gains(name, axis)
+    steps = int(round(HORIZON / DT))
+    X = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])   # the two unit initial states
+    f, c = [X[:, 0].copy()], []
+    for _ in range(steps):
+        cmd = -X @ K
+        c.append(cmd)
+        X = X @ Ad.T + cmd[:, None] * Bd[None, :]
+        f.append(X[:, 0].copy())
+    F, Cm = np.array(f), np.array(c)
+    return F[:, 0], F[:, 1], Cm[:, 0], Cm[:, 1]
+
+
+def _linear_run(m: RobotModel, axis: str, a: float, eps: float) -> tuple[float, float] | None:
+    """The exact interval of Δ = v₀ − u with |error| ≤ eps at every sample while the command stays
+    unsaturated (so that the closed loop is the linear one of `_quad_responses`), slightly shrunk;
+    None if empty. Where the tables' grid is coarse against ε (small ε), this is what keeps the box
+    from collapsing onto v₀."""
+    f1, f2, c1, c2 = _quad_responses(m.name, axis)
+    lim = m.max_acceleration / math.sqrt(2) if axis == "h" else m.max_acceleration
+    lo, hi = -math.inf, math.inf
+    for g1, g2, bound in ((f1, f2, eps), (c1, c2, lim)):
+        # |Δ g₁ + a g₂| ≤ bound at every sample: an interval of Δ per sample with g₁ ≠ 0
+        off = a * g2
+        nz = np.abs(g1) > 1e-12
+        if np.any(np.abs(off[~nz]) > bound):
+            return None
+        e1 = (-bound - off[nz]) / g1[nz]
+        e2 = (bound - off[nz]) / g1[nz]
+        lo = max(lo, float(np.max(np.minimum(e1, e2))))
+        hi = min(hi, float(np.min(np.maximum(e1, e2))))
+    shrink = 1e-6 * (hi - lo)
+    return (lo + shrink, hi - shrink) if hi - lo > 2 * shrink and hi > lo else None
+
+
+def _union(a: tuple[float, float] | None, b: tuple[float, float] | None) -> tuple[float, float] | None:
+    """The union of two intervals of feasible Δ when it is an interval, else the wider one."""
+    if a is None or b is None:
+        return a if b is None else b
+    if a[0] <= b[1] and b[0] <= a[1]:
+        return min(a[0], b[0]), max(a[1], b[1])
+    return a if a[1] - a[0] >= b[1] - b[0] else b
 
 
 def _row_bound(gam: np.ndarray, grid: np.ndarray, a: float) -> np.ndarray:

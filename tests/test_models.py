@@ -30,8 +30,7 @@ def sample_in(G, h, rng, n, scale, k=40):
     return U[np.all(U @ G.T <= h, axis=1)][:k]
 
 
-@pytest.mark.parametrize("name,eps", [(n, e) for n in NAMES for e in (0.05, 0.1, 0.2)
-                                      if not (n == "quadrotor" and e < 0.1)])
+@pytest.mark.parametrize("name,eps", [(n, e) for n in NAMES for e in (0.05, 0.1, 0.2)])
 def test_every_reference_in_the_motion_set_is_tracked_within_epsilon(name, eps):
     """Eq. (1): γ(z, u) ≤ ε for u ∈ R̂(z, ε), by simulation of the controller from random states."""
     m = md.model(name)
@@ -69,3 +68,26 @@ def test_motion_set_holds_the_current_velocity_and_respects_the_speed_limit(name
     far = np.zeros(n)
     far[1] = 1.01 * m.max_speed
     assert not np.all(S.G @ far <= S.h)
+
+
+@pytest.mark.parametrize("eps", [0.02, 0.05])
+def test_quadrotor_box_at_small_epsilon_is_the_exact_linear_interval(eps):
+    """At small ε the table's grid (0.05 m/s) is coarse against the feasible interval (about 0.07 m/s
+    each way at ε = 0.05); the box comes from the unsaturated closed loop instead: wide, not collapsed
+    onto v₀, and its faces are exactly where the error reaches the per-axis budget ε/√3."""
+    m = md.model("quadrotor")
+    budget = eps / math.sqrt(3)
+    for a in (0.0, 0.3, -0.7):
+        z = State((0.0, 0.0, 1.0), (0.4, -0.2, 0.1), 0.0, (a, 0.0, a / 2))
+        S = md.motion_set(m, z, eps)
+        assert not S.empty
+        v0 = np.array(z.velocity)
+        hi, lo = S.h[:3] - v0, -S.h[3:6] - v0                 # the box of u − v₀
+        assert np.all(hi - lo > 1.2 * eps)
+        for k in range(3):
+            for side in (lo[k], hi[k]):
+                u = v0.copy()
+                u[k] += side
+                axis = "h" if k < 2 else "v"
+                e = md._sim_quad(m, axis, np.array([v0[k] - u[k]]), np.array([z.acceleration[k]]), 300)
+                assert np.max(np.abs(e)) == pytest.approx(budget, rel=1e-4)
