@@ -448,8 +448,8 @@ def _inscribed(A, b, start, tol, max_iterations, multipliers, resume: bool = Fal
     Mi = np.zeros((m, n, K))
     Mi[:, P, np.arange(K)] = A[:, Q]
     Mi[:, Q[L.off], L.off] += A[:, P[L.off]]
-    MtM = np.matmul(Mi.transpose(0, 2, 1), Mi).reshape(m, K * K)
-    AQ, AP = A[:, Q] * L.w, A[:, P] * L.w
+    MtM3 = np.matmul(Mi.transpose(0, 2, 1), Mi)
+    MtM = MtM3.reshape(m, K * K)
     C = np.array(guess[0], dtype=float)
     d = np.array(guess[1], dtype=float)
     g = A @ C
@@ -462,7 +462,7 @@ def _inscribed(A, b, start, tol, max_iterations, multipliers, resume: bool = Fal
     def linearize():
         Ci = _inverse(C)
         g0[:K] = L.grad * Ci.flat[L.pq]
-        J[:, :K] = (g[:, P] * AQ + g[:, Q] * AP) / r[:, None]
+        J[:, :K] = (MtM3 @ C.flat[L.pq]) / r[:, None]          # Mᵢᵀ C aᵢ / ‖C aᵢ‖, C aᵢ = Mᵢ x
         return Ci
 
     Ci = linearize()
