@@ -671,10 +671,12 @@ def _iris(obs: _Obstacles, candidates: np.ndarray, A0: np.ndarray, b0: np.ndarra
         b = np.concatenate([b0, bp])
         sources = (-1,) * len(b0) + tuple(src)
         # the ellipsoid of an intermediate polytope only places the next planes and measures the
-        # growth: it is solved to a looser gap, and the last one is then continued to the full one
-        C1, d1, lam = _inscribed(A, b, (C, d), LOOSE_GAP, 100, _carried(P, sources))
+        # growth: it is solved to a looser gap, and the last one is then continued to the full one.
+        # Warm from a previous region, the first polytope is usually the last: solved fully at once.
+        gap = 1e-9 if it == 1 and prior is not None else LOOSE_GAP
+        C1, d1, lam = _inscribed(A, b, (C, d), gap, 100, _carried(P, sources))
         done = _growth(C1, C) < tolerance or it == max_iterations
-        if done:
+        if done and gap > 1e-9:
             C1, d1, lam = _inscribed(A, b, (C1, d1), 1e-9, 100, lam, resume=True)
         P = Polytope(A, b, C1, d1, sources, it, lam)
         C, d = C1, d1
