@@ -105,6 +105,8 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
                 stats["y_iterations"] += 1
                 m = len(rows)
                 base = goal_reached | prime(Y) if Y != false else goal_reached
+                # ∃y' distributes over ∨: the part of every νX target that does not change with X
+                base_step = game.sys_step(base)
                 row = []
                 Y_new = Y
                 for i, nA in enumerate(not_A):
@@ -118,7 +120,7 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
                     X = start
                     while True:
                         stats["x_iterations"] += 1
-                        X_next = cpre(base | (nA & prime(X)))
+                        X_next = game.env_forall(base_step | game.sys_step(nA & prime(X)))
                         if X_next == X:
                             break
                         X = X_next
