@@ -44,7 +44,6 @@ def env_solve(game: Game, start: Function) -> tuple[Function, list[EnvLevel]]:
     `start` must contain W (the complement of the system's Z, or true)."""
     bdd = game.bdd
     prime = game.prime
-    ecpre = game.ecpre
     not_G = [~g for g in game.sys_goals]
     levels: list[EnvLevel] = []
     Z = bdd.false
@@ -57,13 +56,17 @@ def env_solve(game: Game, start: Function) -> tuple[Function, list[EnvLevel]]:
             Y = start
             while True:
                 live = escape & prime(Y)
+                # ecpre(live ∧ (A ∨ X')) = ¬∀x'(ρe ⇒ ∃y'. ρs ∧ (¬live ∨ (¬A ∧ ¬X'))), and ∃y'
+                # distributes over ∨: the ¬live part is the same for every X
+                dead_step = game.sys_step(~live)
                 rings_j = []
                 Y_new = Y
                 for A in game.env_goals:
                     X = bdd.false
                     rings = [X]
+                    not_A = ~A
                     while True:
-                        X_next = ecpre(live & (A | prime(X)))
+                        X_next = ~game.env_forall(dead_step | game.sys_step(not_A & ~prime(X)))
                         if X_next == X:
                             break
                         X = X_next
