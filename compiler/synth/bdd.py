@@ -28,7 +28,6 @@ Function = _cudd.Function
 
 # A cluster stops growing once its BDD has this many nodes (see `_cluster`).
 CLUSTER_NODES = 2000
-MONOLITHIC_NODES = 4000
 # CUDD's bound on the growth of the BDD while one variable is sifted (its default is 1.2): lower
 # bounds give shorter reorderings, which on the heavy corpus files pays more than the orders lost.
 REORDER_MAX_GROWTH = 1.05
@@ -118,7 +117,6 @@ class Game:
         game.sys_trans = _cluster(bdd, [tr.expr(f.expr) for f in spec.sys_safety], cluster_nodes)
         game.env_goals = [tr.expr(f.expr) for f in spec.env_liveness] or [bdd.true]
         game.sys_goals = [tr.expr(f.expr) for f in spec.sys_liveness] or [bdd.true]
-        game.sys_trans = _whole_if_small(bdd, game.sys_trans)
         game.sys_trans = _quantification_order(bdd, game.sys_trans, set(game.yp))
         game.env_trans = _quantification_order(bdd, game.env_trans, set(game.xp))
         game._sys_schedule, game._sys_rest = _schedule(bdd, game.sys_trans, set(game.yp))
@@ -202,21 +200,6 @@ def _cluster(bdd: _cudd.BDD, parts: list[Function], limit: int) -> list[Function
     if current is not None:
         clusters.append(current)
     return clusters
-
-
-def _whole_if_small(bdd: _cudd.BDD, clusters: list[Function]) -> list[Function]:
-    """The clusters as one BDD when that has at most MONOLITHIC_NODES nodes. A relation that small
-    gains nothing from early quantification, and one relational product is cheaper than several
-    (measured on the LTLMoP multi-robot missions: 2.3 s against 5.8 s on instantDrop; relations
-    above the bound, as r1r2r4r5r7_mutual's 7,909 nodes, run faster partitioned)."""
-    if len(clusters) < 2:
-        return clusters
-    whole = bdd.true
-    for c in clusters:
-        whole &= c
-        if len(whole) > MONOLITHIC_NODES:
-            return clusters
-    return [whole]
 
 
 def _quantification_order(bdd: _cudd.BDD, clusters: list[Function], quantified: set[str]
