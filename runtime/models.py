@@ -39,11 +39,12 @@ import json
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ..stdlib import RobotModel, models
 
 DT = 0.02                 # control period of every low-level controller (s)
 HORIZON = 6.0             # γ is the maximum over this long (all controllers settle well before)
@@ -58,32 +59,16 @@ CONTROLLERS: dict[str, dict[str, float]] = {
 TURN_RATE = {"differential_drive": 2.5, "humanoid": 0.8}      # ω_max (rad/s)
 
 
-@dataclass(frozen=True)
-class RobotModel:
-    name: str
-    dimension: int
-    radius: float
-    height: float
-    max_speed: float
-    max_acceleration: float
-    controller: str
-    description: str = ""
-
-    @property
-    def half_height(self) -> float:
-        return self.height / 2
-
-
 def load_models() -> dict[str, RobotModel]:
-    text = resources.files("rmc.stdlib").joinpath("models.json").read_text(encoding="utf-8")
-    return {k: RobotModel(name=k, **v) for k, v in json.loads(text).items()}
+    """The standard robot models (`rmc.stdlib`), by name."""
+    return models()
 
 
 def model(name: str) -> RobotModel:
     try:
-        return load_models()[name]
+        return models()[name]
     except KeyError:
-        raise KeyError(f"no robot model `{name}` (known: {', '.join(sorted(load_models()))})") from None
+        raise KeyError(f"no robot model `{name}` (known: {', '.join(sorted(models()))})") from None
 
 
 @dataclass(frozen=True)

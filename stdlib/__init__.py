@@ -34,6 +34,11 @@ class RobotModel:
         assert self.dimension in (2, 3), self.dimension
         assert self.controller in CONTROLLERS, self.controller
 
+    @property
+    def half_height(self) -> float:
+        """h of the paper's enclosing cylinder of height 2h (Sect. 2.3)."""
+        return self.height / 2
+
     def adjusted(self, name: str, **params: float) -> RobotModel:
         """A copy under a new name with some numeric parameters changed."""
         return replace(self, name=name, description=f"{self.description} (adjusted as {name})", **params)
