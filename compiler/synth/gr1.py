@@ -32,6 +32,10 @@ from dataclasses import dataclass, field
 from .bdd import Function, Game
 
 
+# νX targets split into their constant part and the part that changes with X (see `solve`)
+SPLIT_X_TARGET = True
+
+
 @dataclass
 class Rings:
     """The Y and X iterates of one system goal j in the last Z iteration.
@@ -106,7 +110,7 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
                 m = len(rows)
                 base = goal_reached | prime(Y) if Y != false else goal_reached
                 # ∃y' distributes over ∨: the part of every νX target that does not change with X
-                base_step = game.sys_step(base)
+                base_step = game.sys_step(base) if SPLIT_X_TARGET else None
                 row = []
                 Y_new = Y
                 for i, nA in enumerate(not_A):
@@ -120,7 +124,10 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
                     X = start
                     while True:
                         stats["x_iterations"] += 1
-                        X_next = game.env_forall(base_step | game.sys_step(nA & prime(X)))
+                        if base_step is None:
+                            X_next = cpre(base | (nA & prime(X)))
+                        else:
+                            X_next = game.env_forall(base_step | game.sys_step(nA & prime(X)))
                         if X_next == X:
                             break
                         X = X_next
