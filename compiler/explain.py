@@ -3,7 +3,7 @@ Hall moving toward the Living Room"), the sentences they protect, and the colour
 the map (Fig. 3a: green = deadlock allowed, yellow = allowed but not repeatedly, red = not allowed).
 
 >>> from rmc.compiler.revise import Assumption, MotionState, NEVER
->>> a = Assumption(NEVER, "nao1.blocked", (MotionState("nao1", "hall", "living_room"),))
+>>> a = Assumption(NEVER, "nao1.blocked", (MotionState("nao1", "hall", "living_room"),), ("nao1",))
 >>> sentence(a)
 'Deadlock should not occur when nao1 is in the hall moving toward the living room.'
 """
@@ -11,6 +11,7 @@ the map (Fig. 3a: green = deadlock allowed, yellow = allowed but not repeatedly,
 from __future__ import annotations
 
 import re
+
 from .ir import Spec
 from .revise import AGAIN, NEVER, Assumption, MotionState, Revision
 
@@ -33,14 +34,14 @@ def _motion(s: MotionState) -> str:
 def sentence(a: Assumption) -> str:
     """One English sentence for a mined assumption."""
     again = " again" if a.kind == AGAIN else ""
-    if not a.blocked.count(".") == 2:
+    if len(a.concerns) < 2:
         s = a.robots[0]
         text = f"Deadlock should not occur{again} when {_motion(s)}"
         if s.remembers:
             text += f", once {s.robot} has been blocked in {place(s.region)}"
         return text + "."
-    pair = a.blocked.rsplit(".", 1)[0].split(".")
-    text = f"{pair[0]} and {pair[1]} should not block each other{again} when " + " and ".join(
+    first, second = a.concerns
+    text = f"{first} and {second} should not block each other{again} when " + " and ".join(
         _motion(s) for s in a.robots)
     memories = [f"{s.robot} has been blocked in {place(s.region)}" for s in a.robots if s.remembers]
     if memories:

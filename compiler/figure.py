@@ -39,8 +39,7 @@ def marker_positions(workspace, spec) -> dict[tuple[str, str, str], np.ndarray]:
     m = spec.motion
     shapes = {r.name: r.shape for r in workspace.regions}
     centres = {name: np.asarray(geometry.centroid(shape), dtype=float) for name, shape in shapes.items()}
-    scale = geometry.extent(workspace.boundary) if workspace.boundary is not None else 1.0
-    spread = 0.04 * scale
+    spread = 0.04 * _size(workspace)
     out = {}
     for i, robot in enumerate(m.robots):
         offset = (i - (len(m.robots) - 1) / 2) * spread

@@ -14,15 +14,16 @@ of kind `again` (it must not block the robot once more after it was already bloc
 away, which could leave it no exit), and it names only the robots that remember: what makes a second
 deadlock harmful is the remembering robot's lack of exits, not where the other robot is. Memories are
 generalized to "some memory is set" so that every candidate is one of two per transition and reads as
-one sentence. `again` candidates are
-preferred: they are tried first, and `never` ones only when no `again` candidate is new. A candidate
+one sentence. `again` candidates are preferred: they are tried first, and `never` ones only when no
+`again` candidate is new. A candidate
 is kept when z3 shows it keeps the environment able to move (`consistency`), and the kept ones are
 conjoined to the environment's safety. Cut transitions on which no robot of x stays put are not
 candidates: a deadlock there sets no memory, so forbidding it would change nothing.
 
 When the revised spec is realizable, the assumptions are pruned: one by one (`never` ones first, each
 kind in reverse order), each is dropped if the spec stays realizable without it, so every reported
-assumption is needed given the others, and a weaker `again` assumption survives where it suffices. When the loop cannot go on, `Revision.problem` says why: the mission is unrealizable even
+assumption is needed given the others, and a weaker `again` assumption survives where it suffices.
+When the loop cannot go on, `Revision.problem` says why: the mission is unrealizable even
 without any deadlock (E0901, naming a smallest set of goals that cannot be met together, through the
 provenance of their sentences), no new consistent candidate exists (E0902), or the iteration bound
 was reached (E0903).
@@ -61,6 +62,7 @@ class Assumption:
     kind: str
     blocked: str
     robots: tuple[MotionState, ...]
+    concerns: tuple[str, ...] = field(default=(), compare=False)   # the robot(s) of `blocked`
     goals: tuple[int, ...] = field(default=(), compare=False)   # sys goals it protects (indices)
     iteration: int = field(default=0, compare=False)
 
@@ -130,7 +132,7 @@ def cut_candidates(machine, spec: Spec, iteration: int = 0) -> list[Assumption]:
                 kind = AGAIN if any(s.remembers for s in states) else NEVER
                 if kind == AGAIN:
                     states = [s for s in states if s.remembers]
-                a = Assumption(kind, x, tuple(states), iteration=iteration)
+                a = Assumption(kind, x, tuple(states), robots, iteration=iteration)
                 found.setdefault(a, set()).add(node.rank[0])
     return [replace(a, goals=tuple(sorted(goals))) for a, goals in found.items()]
 
@@ -201,7 +203,8 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
     pruned: list[Assumption] = []
     if result.realizable and prune and kept:
         trials = _Trials(spec, kept, robotics_init)
-        assert trials.realizable(kept)
+        everything = trials.realizable(kept)   # also the warm start of the first trial
+        assert everything, "the revised spec was realizable"
         # `never` ones first: dropping them keeps the weaker `again` ones where both would do
         order = [a for a in reversed(kept) if a.kind == NEVER] + [a for a in reversed(kept) if a.kind == AGAIN]
         for a in order:
@@ -212,8 +215,8 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
         if pruned:
             say(f"pruned {len(pruned)} assumption(s) the others make unnecessary")
     final = _with_assumptions(spec, kept, describe)
-    if pruned or describe is not None or not result.realizable:
-        result = solve(final, counterstrategy=not result.realizable)
+    if pruned:   # `result` is of the spec before pruning; provenance notes alone change nothing
+        result = solve(final)
     return Revision(final, realizable_before, result.realizable, iterations, tuple(kept), tuple(rejected),
                     tuple(pruned), result, problem, time.perf_counter() - t0)
 

@@ -161,11 +161,6 @@ class Game:
         transition-based targets): cpre(T) = ∀x'. (ρe ⇒ ∃y'. ρs ∧ T)."""
         return self.env_forall(self.sys_step(target))
 
-    def ecpre(self, target: Function) -> Function:
-        """The environment's controllable predecessor, the dual of `cpre`:
-        ecpre(T) = ∃x'. ρe ∧ ∀y'. (ρs ⇒ T) = ¬cpre(¬T)."""
-        return ~self.cpre(~target)
-
     def env_trans_all(self) -> Function:
         u = self.bdd.true
         for c in self.env_trans:
