@@ -6,6 +6,8 @@
     `qp.solve` (active set), `qp.solve_clarabel` (Clarabel's own API) and `qp.solve_reference` (cvxpy).
 (b) `iris.free_polytope` among 50 and 500 random boxes in 2D and 3D: cold (from the seed) and warm
     (from the previous ellipsoid), beside `iris.free_polytope_reference` (cvxpy QPs and log-det).
+(c) `navigable.Blocked` on the example maps: the build (`nav_<map>_ms`) and `pieces()` for the first
+    two regions (`nav_<map>_pieces_ms`).
 Medians in milliseconds over `--repeats` solves (default 200) of the fast paths and `--ref-repeats`
 (default 200 for the QP, and 20 for the IRIS reference, which takes a second or so per call).
 """
@@ -23,8 +25,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))   # run from a checkout without installing
 
+from rmc.compiler.diagnostics import Reporter  # noqa: E402
+from rmc.compiler.maps import load_workspace  # noqa: E402
 from rmc.runtime import agents as ag, iris, models as md, qp  # noqa: E402
-from rmc.runtime.geometry import Box, vertices  # noqa: E402
+from rmc.runtime.geometry import Box, bounding_box, vertices  # noqa: E402
+from rmc.runtime.navigable import Blocked  # noqa: E402
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def median_ms(fn, repeats: int) -> float:
@@ -88,6 +95,12 @@ def main(argv=None) -> int:
                                                          args.repeats)
             res[f"iris{n}d_{count}_ref_ms"] = median_ms(lambda: iris.free_polytope_reference(obs, bounds, seed),
                                                         args.ref_repeats or 20)
+    for path in sorted(EXAMPLES.glob("*/*.rmap")):
+        ws = load_workspace(path, Reporter())
+        blocked, box, names = Blocked(ws), bounding_box(ws.boundary), ws.region_names[:2]
+        res[f"nav_{ws.name}_ms"] = median_ms(lambda: Blocked(ws), 20)
+        res[f"nav_{ws.name}_pieces_ms"] = median_ms(lambda: blocked.pieces(names, box.lo, box.hi),
+                                                    args.repeats)
     for key in list(res):
         if key.endswith("_ref_ms"):
             fast = key.replace("_ref_ms", "_ms")
