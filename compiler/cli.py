@@ -164,6 +164,87 @@ def _cmd_explain(args) -> int:
     return EXIT_OK
 
 
+def _build_package(args, out: Path) -> tuple[dict, Path | None]:
+    """Compile, revise, extract and write the package under `out`: the summary and the project
+    directory (None when no revision makes the mission realizable; the summary then has the problem)."""
+    from .codegen import automaton_of, package_name, write_package
+    from .explain import revision_summary, sentence
+
+    path = Path(args.file)
+    if path.suffix != ".rml":
+        raise _UsageError(f"`rmc {args.command}` takes a mission (.rml), not `{path}`")
+    if getattr(args, "obstacles", None):
+        raise _UsageError("--obstacles with the separation baseline models dynamic obstacles as regions the "
+                          "controller cannot observe; compile the baseline without --obstacles")
+    compiled = _compile(path, args)
+    revision, fields = _revise(compiled, args)
+    summary = {"mission": compiled.mission.name, "file": compiled.mission.path,
+               **revision_summary(revision, compiled.spec),
+               "seconds": fields["seconds"], "memory_propositions": _memory_count(compiled.spec)}
+    if revision.problem is not None:
+        summary["_problem"] = revision.problem
+        return summary, None
+    status, progress = _progress(args)
+    if progress is not None:
+        progress("extracting the strategy")
+    try:
+        result, machine_fields = _synthesize(revision.spec, args, strategy=True, counterstrategy=False,
+                                             recover=revision.mined)
+    finally:
+        if status is not None:
+            status.stop()
+    automaton = automaton_of(result.strategy, revision.spec)
+    recovery_edges = int(result.stats.get("recovery_edges", 0))
+    options = {"deadlock_resolution": not args.no_deadlock_resolution and args.baseline is None,
+               "baseline": args.baseline, "robotics_init": args.robotics_init}
+    root = write_package(out, compiled.mission, revision.spec, automaton, options=options,
+                         revisions=[sentence(a) for a in revision.assumptions],
+                         stats={"recovery_edges": recovery_edges})
+    summary.update({k: v for k, v in machine_fields.items() if k.startswith("strategy")})
+    summary.update(package=package_name(compiled.mission.name), output=str(root),
+                   strategy_transitions=automaton.edges, recovery_edges=recovery_edges)
+    return summary, root
+
+
+def _cmd_compile(args) -> int:
+    from . import report
+
+    summary, root = _build_package(args, Path(args.output))
+    if root is None:
+        problem = summary.pop("_problem")
+        _emit(summary, args, report.render_explain)
+        _print_diagnostics([problem])
+        return EXIT_USER
+    return _emit(summary, args, report.render_compile)
+
+
+def _cmd_simulate(args) -> int:
+    import tempfile
+
+    from ..runtime import simulator
+    from ..runtime.controller import ControllerError
+
+    path = Path(args.file)
+    try:
+        if path.suffix == ".rml":
+            with tempfile.TemporaryDirectory(prefix="rmc-simulate-") as tmp:
+                # --obstacles of `simulate` counts simulated obstacles, not the baseline's modelled ones
+                summary, root = _build_package(argparse.Namespace(**{**vars(args), "obstacles": None,
+                                                                     "json": True}), Path(tmp))
+                if root is None:
+                    raise DiagnosticError([summary["_problem"]])
+                if not args.json:
+                    print(f"compiled {summary['package']}: {summary['strategy_states']:,} states, "
+                          f"{len(summary['revisions'])} mined assumptions", file=sys.stderr)
+                return simulator.run(root, args)
+        if path.suffix in (".rmap", ".slugsin", ".ltl", ".json"):
+            raise _UsageError(f"`rmc simulate` takes a mission (.rml) or a package from `rmc compile`, "
+                              f"not `{path}`")
+        return simulator.run(path, args)
+    except ControllerError as exc:
+        raise DiagnosticError(Diagnostic.error("E1001", str(exc))) from None
+
+
 def _memory_count(spec) -> int:
     return sum(len(r.memory) for r in spec.motion.robots)
 
@@ -369,6 +450,38 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--max-iterations", type=int, metavar="N", help=argparse.SUPPRESS)
     check.set_defaults(run=_cmd_check)
 
+    comp = sub.add_parser("compile", help="compile a mission into a controller package",
+                          description="Parse, lower and synthesize a mission (revising its deadlock "
+                          "assumptions when needed, Algorithm 1) and write a pip-installable package "
+                          "<mission>_controller with the strategy, the map, the robot models and the planner "
+                          "settings. Exits 1 when no revision makes the mission realizable.")
+    comp.add_argument("file", help="a mission (.rml)")
+    comp.add_argument("-o", "--output", default="build", metavar="DIR",
+                      help="directory to write the package project into (default: build)")
+    comp.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    comp.add_argument("--robotics-init", action="store_true",
+                      help="slugs's --sysInitRoboticsSemantics for every synthesis")
+    comp.add_argument("--max-iterations", type=int, metavar="N",
+                      help="stop revising after N rounds of mining (default 20)")
+    comp.add_argument("--max-states", type=int, metavar="N",
+                      help="largest strategy written, in states (default 1,000,000)")
+    _mission_options(comp)
+    comp.set_defaults(run=_cmd_compile)
+
+    sim = sub.add_parser("simulate", help="run a mission or a compiled package in the simulator",
+                         description="Simulate a controller package (from `rmc compile`), or compile a mission "
+                         "first and simulate it: robots follow their models under the controller among "
+                         "dynamic obstacles; prints collisions, clearance, deadlocks and goals.")
+    sim.add_argument("file", help="a mission (.rml) or a package directory written by `rmc compile`")
+    from ..runtime.simulator import add_arguments
+
+    add_arguments(sim)
+    sim.add_argument("--robotics-init", action="store_true", help=argparse.SUPPRESS)
+    sim.add_argument("--max-iterations", type=int, metavar="N", help=argparse.SUPPRESS)
+    sim.add_argument("--max-states", type=int, metavar="N", help=argparse.SUPPRESS)
+    _mission_options(sim, obstacles=False)
+    sim.set_defaults(run=_cmd_simulate)
+
     explain = sub.add_parser("explain", help="mine and explain the deadlock assumptions a mission needs",
                              description="Run the revision of Sect. 4.2 (Algorithm 1) on a mission: when "
                              "it is unrealizable because dynamic obstacles or other robots could trap "
@@ -434,15 +547,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _mission_options(p: argparse.ArgumentParser) -> None:
+def _mission_options(p: argparse.ArgumentParser, obstacles: bool = True) -> None:
     from .passes import BASELINES
 
     p.add_argument("--no-deadlock-resolution", action="store_true",
                    help="declare no deadlock inputs (the paper's local planner without resolution, Fig. 1b)")
     p.add_argument("--baseline", choices=BASELINES,
                    help="build the baseline of Fig. 1a instead: no local planner, agents never share a region")
-    p.add_argument("--obstacles", type=int, metavar="K",
-                   help="with --baseline separation: model K dynamic obstacles explicitly")
+    if obstacles:
+        p.add_argument("--obstacles", type=int, metavar="K",
+                       help="with --baseline separation: model K dynamic obstacles explicitly")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -92,3 +92,13 @@ def render_explain(console: Console, s: dict) -> None:
     console.print(table)
     if s.get("figure"):
         console.print(f"map with the transitions coloured: {s['figure']}")
+
+
+def render_compile(console: Console, s: dict) -> None:
+    render_explain(console, s)
+    recovery = s.get("recovery_edges", 0)
+    console.print(f"strategy: {s['strategy_states']:,} states, {s['strategy_transitions']:,} transitions"
+                  + (f" ({recovery:,} of them recovery)" if recovery else "")
+                  + (", checked" if s.get("strategy_checked") else ""))
+    console.print(f"[bold]wrote[/bold] {s['package']} to {s['output']}  "
+                  f"(import {s['package']}; python -m {s['package']} simulate)")

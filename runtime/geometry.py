@@ -394,6 +394,18 @@ def contains_points(shape: Shape, points: Any, tol: float = DEFAULT_TOL) -> np.n
     return (_winding_numbers(P, T) > 0.5) | (_triangle_distances(P, T) <= tol)
 
 
+def boundary_distances(shape: Shape, points: Any) -> np.ndarray:
+    """Signed distance of each row of a (m, n) array to the shape's boundary: positive inside (the
+    depth), negative outside (minus the distance to the shape). Exact for every shape kind."""
+    P = np.asarray(points, dtype=float).reshape(-1, shape.dim)
+    if shape.dim == 2:
+        ring = _ring_of(shape)
+        d = _segment_distances(P, ring, np.roll(ring, -1, axis=0)).min(axis=1)
+    else:
+        d = _triangle_distances(P, surface_triangles(shape))
+    return np.where(contains_points(shape, P, 0.0), d, -d)
+
+
 def _depths(shape: Shape, P: np.ndarray) -> np.ndarray:
     """For 3D shapes: distance to the boundary for points inside, -1 for points outside."""
     T = surface_triangles(shape)

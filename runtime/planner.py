@@ -115,10 +115,15 @@ class LocalPlanner:
         speed = min(m.max_speed, math.sqrt(2 * m.max_acceleration * dist) * 0.5, dist / self.settings.dt)
         return delta / dist * speed
 
+    @property
+    def local_extent(self) -> float:
+        """Half-size of the box around the robot in which free space is computed."""
+        return self.settings.local_extent or (self.model.max_speed * self.settings.tau + 2 * self.dilated_radius
+                                              + 2 * self.dilated_half_height)
+
     def _local_bounds(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n = p.size
-        ext = self.settings.local_extent or (self.model.max_speed * self.settings.tau + 2 * self.dilated_radius
-                                             + 2 * self.dilated_half_height)
+        ext = self.local_extent
         A = np.vstack([np.eye(n), -np.eye(n)])
         b = np.concatenate([p + ext, ext - p])
         if self.bounds is not None:
@@ -128,8 +133,11 @@ class LocalPlanner:
         return A, b
 
     def step(self, state: State, goal: Any, neighbours: Sequence[Agent] = (),
-             obstacles: Sequence[Agent] = ()) -> Command:
+             obstacles: Sequence[Agent] = (), static: Sequence[np.ndarray] | None = None) -> Command:
+        """One planning step toward `goal`. `static` replaces the map's static obstacles for this step
+        (the executor passes the space outside the regions the robot may be in, `navigable`)."""
         s = self.settings
+        static_obstacles = self.obstacles if static is None else list(static)
         m = self.model
         t0 = time.perf_counter()
         p = np.asarray(state.position, dtype=float)
@@ -151,13 +159,13 @@ class LocalPlanner:
         bounds = self._local_bounds(p)
         recovering = False
         try:
-            region = iris.directed_polytope(self.obstacles, bounds, p, pref, s.tau, self.dilated_radius,
+            region = iris.directed_polytope(static_obstacles, bounds, p, pref, s.tau, self.dilated_radius,
                                             self.dilated_half_height, start=self._warm)
         except iris.SeedInObstacle:
             # the robot drifted (within ε) closer than r + ε: require only its true shape at p
             recovering = True
             try:
-                region = iris.directed_polytope(self.obstacles, bounds, p, pref, s.tau, self.dilated_radius,
+                region = iris.directed_polytope(static_obstacles, bounds, p, pref, s.tau, self.dilated_radius,
                                                 self.dilated_half_height,
                                                 at_p=(m.radius, m.half_height))
             except iris.SeedInObstacle as exc:
@@ -190,13 +198,16 @@ class LocalPlanner:
     def _brake(self, v, reason, timing, w, t0, region=None) -> Command:
         """Passive safety: slow down along the last feasible reference, reaching rest within the
         stopping time v/a_max. Before any feasible step the robot's own velocity v takes its place:
-        a robot that is moving is slowed down, never told to stop on the spot."""
+        a robot that is moving is slowed down, never told to stop on the spot. The slowing starts from
+        the robot's own speed along that reference when it is lower (the robot lags behind a reference
+        that was speeding up), so braking does not first spend steps above the speed actually reached."""
         m = self.model
         if self._last is None:
             self._last = np.array(v, dtype=float)
         speed = float(np.linalg.norm(self._last))
         if speed > 0:
-            new_speed = max(0.0, speed - m.max_acceleration * self.settings.dt)
+            along = float(np.asarray(v, dtype=float) @ self._last) / speed
+            new_speed = max(0.0, min(speed, along) - m.max_acceleration * self.settings.dt)
             self._last = self._last * (new_speed / speed)
         timing["total_ms"] = (time.perf_counter() - t0) * 1e3
         return Command(self._last.copy(), BRAKING, (), timing, w, reason, region)

@@ -1,0 +1,283 @@
+"""The paper's experiments (Sect. 7 of DeCastro et al., ISRR 2015), reproduced: writes docs/paper.md.
+
+    python bench/paper.py [--seeds 10] [--jobs 2] [--out docs/paper.md] [--quick]
+
+Compiles every variant with `rmc compile` (one process each: its wall time is the synthesis time
+reported), simulates each on the same seeds with `rmc.runtime.simulator` (in `--jobs` worker
+processes), draws the figures into docs/figures/ and writes the tables with the definitions used.
+`--quick` runs 2 seeds and short durations (a smoke test of the script, not the reported numbers).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+EXAMPLES = REPO / "examples"
+FIGURES = "figures"
+
+# variant name → rmc compile options
+VARIANTS = {
+    "separation": ["--baseline", "separation"],
+    "no resolution": ["--no-deadlock-resolution"],
+    "integrated": [],
+}
+
+
+def compile_variant(mission: Path, options: list[str], out: Path) -> dict:
+    """`rmc compile` in its own process; its JSON summary plus the process's wall time."""
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "rmc", "compile", str(mission), "-o", str(out), "--json", *options],
+                          capture_output=True, text=True)
+    seconds = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise SystemExit(f"rmc compile {mission} {' '.join(options)} failed:\n{proc.stderr}")
+    summary = json.loads(proc.stdout)
+    summary["process_seconds"] = round(seconds, 1)
+    return summary
+
+
+def _run(job: tuple[str, int, dict]) -> dict:
+    from rmc.runtime.simulator import simulate
+
+    package, seed, options = job
+    r = simulate(package, seed=seed, **options)
+    return {"metrics": r.metrics, "events": r.events, "contacts": r.contacts}
+
+
+def simulate_all(jobs: list[tuple[str, int, dict]], workers: int) -> list[dict]:
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(_run, jobs))
+
+
+def totals(runs: list[dict]) -> dict:
+    m = [r["metrics"] for r in runs]
+    events = [e for r in runs for e in r["events"]]
+    return {
+        "runs": len(m),
+        "collisions": sum(x["collisions"] for x in m),
+        "static_collisions": sum(x["static_collisions"] for x in m),
+        "min_clearance": min((x["min_clearance"] for x in m if x["min_clearance"] is not None), default=None),
+        "deadlocks": len(events),
+        "resolved": sum(e["resolved"] for e in events),
+        "answered": sum(e["answered"] for e in events),
+        "unanswered_with_input": sum(1 for e in events if e["input"] is not None and not e["answered"]),
+        "without_input": sum(1 for e in events if e["input"] is None),
+        "violations": sum(x["assumption_violations"] for x in m),
+        "goals": sum(x["goals_reached"] for x in m),
+        "planner_ms_median": sorted(x["planner_ms_median"] for x in m)[len(m) // 2] if m else None,
+    }
+
+
+def figure(panels: list[tuple[str, int, dict, str]], path: Path, three_d: bool = False) -> None:
+    """One run per panel (package, seed, options, title), re-simulated here (runs are deterministic)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rmc.runtime.simulator import draw, save, simulate
+
+    fig = plt.figure(figsize=(5.2 * len(panels), 4.2))
+    for i, (package, seed, options, title) in enumerate(panels, 1):
+        ax = fig.add_subplot(1, len(panels), i, projection="3d" if three_d else None)
+        draw(ax, simulate(package, seed=seed, **options), title)
+    fig.tight_layout()
+    save(fig, path)
+    plt.close(fig)
+
+
+def _row(name: str, t: dict) -> str:
+    clearance = "-" if t["min_clearance"] is None else f"{t['min_clearance']:.3f}"
+    return (f"| {name} | {t['runs']} | {t['collisions']} | {t['static_collisions']} | {clearance} | {t['deadlocks']} | "
+            f"{t['resolved']} | {t['answered']} | {t['unanswered_with_input']} | {t['without_input']} | "
+            f"{t['violations']} | {t['goals']} |")
+
+
+HEADER = ("| variant | runs | collisions | static collisions | min clearance (m) | deadlocks | resolved | "
+          "answered | unanswered (red) | no input | assumption violations | goals reached |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|")
+
+
+def first_seed(runs: list[dict], seeds: list[int], test) -> int:
+    for seed, r in zip(seeds, runs):
+        if test(r):
+            return seed
+    return seeds[0]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=10, help="initial conditions per experiment (default 10)")
+    parser.add_argument("--jobs", type=int, default=2, help="simulation worker processes (default 2)")
+    parser.add_argument("--out", default=str(REPO / "docs" / "paper.md"))
+    parser.add_argument("--quick", action="store_true", help="2 seeds, short runs: checks the script only")
+    args = parser.parse_args(argv)
+    seeds = list(range(2 if args.quick else args.seeds))
+    scale = 0.2 if args.quick else 1.0
+    out = Path(args.out)
+    figures = out.parent / FIGURES
+    figures.mkdir(parents=True, exist_ok=True)
+    build = Path(tempfile.mkdtemp(prefix="rmc-paper-"))
+    started = time.perf_counter()
+    report: list[str] = []
+
+    # ---- Fig. 1: example 1 three ways
+    e1 = EXAMPLES / "example1" / "example1.rml"
+    e1_runs, e1_pkgs, e1_compiled = {}, {}, {}
+    e1_options = {"duration": 120.0 * scale, "obstacles": 0}
+    for name, options in VARIANTS.items():
+        out_dir = build / ("example1-" + name.replace(" ", "-"))
+        e1_compiled[name] = compile_variant(e1, options, out_dir)
+        e1_pkgs[name] = str(out_dir / "example1_controller")
+        e1_runs[name] = simulate_all([(e1_pkgs[name], s, e1_options) for s in seeds], args.jobs)
+    stuck = first_seed(e1_runs["no resolution"], seeds, lambda r: any(not e["resolved"] for e in r["events"]))
+    figure([(e1_pkgs[n], stuck, e1_options, f"({c}) {n}, seed {stuck}") for c, n in zip("abc", VARIANTS)],
+           figures / "fig1.png")
+
+    # ---- Sect. 7.1: garbage collection, 2 dynamic obstacles
+    gc = EXAMPLES / "garbage_collection" / "garbage_collection.rml"
+    gc_variants = {"no resolution": ["--no-deadlock-resolution"], "integrated": []}
+    gc_runs, gc_pkgs, gc_compiled = {}, {}, {}
+    gc_options = {"duration": 600.0 * scale, "obstacles": 2, "kind": "cooperative"}
+    for name, options in gc_variants.items():
+        out_dir = build / ("garbage-" + name.replace(" ", "-"))
+        gc_compiled[name] = compile_variant(gc, options, out_dir)
+        gc_pkgs[name] = str(out_dir / "garbage_collection_controller")
+        gc_runs[name] = simulate_all([(gc_pkgs[name], s, gc_options) for s in seeds], args.jobs)
+    subprocess.run([sys.executable, "-m", "rmc", "explain", str(gc), "--figure", str(figures / "fig3a.png")],
+                   check=True, capture_output=True)
+    resolved_seed = first_seed(gc_runs["integrated"], seeds, lambda r: any(e["resolved"] for e in r["events"]))
+    figure([(gc_pkgs["integrated"], resolved_seed, gc_options, f"integrated, seed {resolved_seed}")],
+           figures / "garbage_run.png")
+
+    # ---- Sect. 7.2: propositions
+    props_json = build / "propositions.json"
+    subprocess.run([sys.executable, str(REPO / "bench" / "propositions.py"), "--json", str(props_json)],
+                   check=True, capture_output=True)
+    props = json.loads(props_json.read_text())
+
+    # ---- Sect. 7.3: quadrotors, one dynamic obstacle that blocks the opening
+    qd = EXAMPLES / "quadrotors" / "quadrotors.rml"
+    qd_runs, qd_pkgs, qd_compiled = {}, {}, {}
+    qd_options = {"duration": 90.0 * scale, "obstacles": 1, "kind": "blocker"}
+    for name, options in gc_variants.items():
+        out_dir = build / ("quadrotors-" + name.replace(" ", "-"))
+        qd_compiled[name] = compile_variant(qd, options, out_dir)
+        qd_pkgs[name] = str(out_dir / "quadrotors_controller")
+        qd_runs[name] = simulate_all([(qd_pkgs[name], s, qd_options) for s in seeds], args.jobs)
+    q_seed = first_seed(qd_runs["integrated"], seeds, lambda r: any(e["resolved"] for e in r["events"]))
+    figure([(qd_pkgs[n], q_seed, qd_options, f"{n}, seed {q_seed}") for n in gc_variants], figures / "fig4.png",
+           three_d=True)
+
+    # ---- the report
+    w = report.append
+    w("# The paper's experiments, reproduced\n")
+    w("Generated by `python bench/paper.py` (do not edit by hand). "
+      f"{len(seeds)} seeds per experiment; {time.perf_counter() - started:.0f} s on this machine. "
+      "Paper: DeCastro, Alonso-Mora, Raman, Rus, Kress-Gazit, *Collision-Free Reactive Mission and Motion "
+      "Planning for Multi-Robot Systems*, ISRR 2015, Sect. 7.\n")
+    w("## Definitions\n")
+    w("- **Collision**: two agents (robots, dynamic obstacles) whose *true* shapes overlap — centres closer than "
+      "the sum of the true radii in 2D; overlapping enclosing cylinders (radius and height) in 3D — counted "
+      "once per contact. **Static collision**: a robot's true shape leaving the regions (space covered by no "
+      "region is not navigable) or entering a static obstacle. **Clearance**: the least surface distance "
+      "between two agents over a run.")
+    w("- **Deadlock**: sensed by the controller (`rmc.runtime.deadlock`): a robot the strategy sends to another "
+      "region whose speed stays below 10% of its top speed for 3 s; two such robots within 1 m of each other "
+      "are a pairwise deadlock. Sensed again while nothing changes, it is the same deadlock. **Answered**: the "
+      "deadlock input was raised and the strategy took a transition for it (it redirected a robot). "
+      "**Unanswered (red)**: the input was raised but the strategy has no transition for it — the mined "
+      "assumptions promise it does not happen there (red transitions of Fig. 3a). **No input**: the "
+      "compiled mission has no deadlock input for it (compiled without deadlock resolution, or a singleton "
+      "deadlock in a mission without `dynamic obstacles`). **Resolved**: within 60 s a robot of the deadlock "
+      "entered the region the strategy sent it to, other than the one it was stuck in.")
+    w("- **Goals reached**: system liveness goals met, counted when the strategy's goal index advances.")
+    w("- **Obstacle models** (`rmc.runtime.simulator`): *cooperative* obstacles walk random routes through the "
+      "map's doorways, planned with the same local planner as the robots (reciprocal avoidance), as in the "
+      "paper's experiments; *blocker*s walk to the map's narrowest passage (the thinnest region with two or "
+      "more neighbours), stand there 40 s, then walk on at constant velocity. Obstacles move at 60% of the "
+      "slowest robot's top speed and are reported to the controller with a 0.1 m sensing margin.\n")
+
+    w("## Fig. 1: Example 1 three ways\n")
+    w("Two holonomic robots swap G1 and G2 (`examples/example1`), no dynamic obstacles, "
+      f"{e1_options['duration']:g} s per run. (a) the separation baseline of Fig. 1a (no two agents in one "
+      "region), (b) the local planner without deadlock resolution (Fig. 1b), (c) integrated (Fig. 1c).\n")
+    w(HEADER)
+    for name in VARIANTS:
+        w(_row(f"({'abc'[list(VARIANTS).index(name)]}) {name}", totals(e1_runs[name])))
+    w("")
+    w("| variant | strategy states | transitions | memory propositions | compile s |\n|---|---|---|---|---|")
+    for name, s in e1_compiled.items():
+        w(f"| {name} | {s['strategy_states']:,} | {s['strategy_transitions']:,} | {s['memory_propositions']} | "
+          f"{s['process_seconds']} |")
+    w(f"\n![Fig. 1](figures/fig1.png)\n\nSeed {stuck}: the first seed whose run without resolution has an "
+      "unresolved deadlock (crosses: sensed deadlocks, green resolved, red not).\n")
+
+    w("## Sect. 7.1: garbage collection with two dynamic obstacles\n")
+    gi = gc_compiled["integrated"]
+    w(f"Two humanoids (0.1 m/s), {len(seeds)} initial conditions × 2 cooperative dynamic obstacles, "
+      f"{gc_options['duration']:g} s per run; the same seeds without deadlock resolution.\n")
+    w("| | rmc | paper |\n|---|---|---|")
+    w(f"| synthesis (compile, revise, recovering strategy, checked) | {gi['process_seconds']} s | 84 s |")
+    w(f"| automaton states | {gi['strategy_states']:,} | 5,836 |")
+    w(f"| memory propositions | {gi['memory_propositions']} | 4 |")
+    w(f"| mined assumptions | {len(gi['revisions'])} | (Fig. 3a) |")
+    w("")
+    w(HEADER)
+    for name in gc_variants:
+        w(_row(name, totals(gc_runs[name])))
+    t = totals(gc_runs["integrated"])
+    w(f"\nPaper: 0 collisions, 47 of 51 deadlocks resolved, the rest on red transitions. rmc: {t['collisions']} "
+      f"collisions, {t['resolved']} of {t['deadlocks']} resolved, {t['unanswered_with_input']} on red "
+      "transitions.\n")
+    w("Per seed (integrated):\n")
+    w("| seed | collisions | min clearance | deadlocks | resolved | answered | goals |\n|---|---|---|---|---|---|---|")
+    for seed, r in zip(seeds, gc_runs["integrated"]):
+        m = r["metrics"]
+        w(f"| {seed} | {m['collisions']} | {m['min_clearance']} | {m['deadlocks']} | {m['deadlocks_resolved']} | "
+          f"{m['deadlocks_answered']} | {m['goals_reached']} |")
+    w("\nMined assumptions (Fig. 3a: red not allowed, yellow not repeatedly, green allowed):\n")
+    for text in gi["revisions"]:
+        w(f"- {text['text']}")
+    w("\n![Fig. 3a](figures/fig3a.png)\n")
+    w(f"![garbage run](figures/garbage_run.png)\n\nSeed {resolved_seed}, integrated.\n")
+
+    w("## Sect. 7.2: propositions against the number of dynamic obstacles\n")
+    w("| dynamic obstacles | rmc propositions (paper's count) | rmc Boolean variables | realizable | "
+      "baseline propositions | baseline realizable | paper: ours | paper: baseline |\n|---|---|---|---|---|---|---|---|")
+    yes = {True: "yes", False: "no"}
+    for row in props:
+        o, b, p = row["ours"], row["baseline"], row["paper"]
+        w(f"| {row['obstacles']} | {o['propositions']} | {o['bits']} | {yes[o['realizable']]} | {b['propositions']} | "
+          f"{yes[b['realizable']]} | {p['ours']} | {p['baseline'] if p['baseline'] is not None else '-'} |")
+    w("\nrmc's encoding does not depend on the number of obstacles; `docs/deadlock.md` explains the "
+      "difference in counts (the paper counts no memories; its baseline leaves out the garbage propositions).\n")
+
+    w("## Sect. 7.3: quadrotors in the two-floor workspace\n")
+    w(f"Two quadrotors and one dynamic obstacle (a blocker that stands in the vertical opening), "
+      f"{qd_options['duration']:g} s per run.\n")
+    w(HEADER)
+    for name in gc_variants:
+        w(_row(name, totals(qd_runs[name])))
+    w("")
+    w("| variant | strategy states | memory propositions | mined assumptions | compile s |\n|---|---|---|---|---|")
+    for name, s in qd_compiled.items():
+        w(f"| {name} | {s['strategy_states']:,} | {s['memory_propositions']} | {len(s['revisions'])} | "
+          f"{s['process_seconds']} |")
+    w(f"\n![Fig. 4](figures/fig4.png)\n\nSeed {q_seed}: with resolution, a quadrotor blocked on its way "
+      "to the opening is sent the other way (up the stairs); without, it waits for the obstacle to leave.\n")
+    out.write_text("\n".join(report) + "\n", encoding="utf-8")
+    print(f"wrote {out} and {figures}/ in {time.perf_counter() - started:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,400 @@
+"""The executor of a generated controller package (DESIGN.md §8–§9, Sect. 3.2 "Online").
+
+    ctl = Controller(data_dir, seed=0)
+    commands = ctl.step(observation)
+
+Each step: sense each robot's region (with hysteresis: a robot is in a new region once its centre is
+in it), sense deadlock (`deadlock`), take a discrete step of the strategy (`automaton`) when the
+inputs changed or every `stutter_period` seconds otherwise, check the step against the environment's
+assumptions (`monitor`), and plan each robot's reference velocity toward the point that serves its
+target region (`waypoints`) with the local planner of Sect. 5 (`planner`), never leaving the regions
+it may be in (`navigable`).
+
+When the strategy has no answer to the observed inputs (a broken assumption without recovery), the
+controller reports the violation and carries on from a state of the strategy that matches the
+observation (preferring one that pursues the same goal; every state of the strategy is winning), or
+keeps its state when there is none; a deadlock it cannot answer (a red transition of Fig. 3a) is
+reported as unanswered and the robot keeps trying. Nothing here imports the compiler.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..stdlib import RobotModel
+from . import navigable
+from .agents import Agent
+from .automaton import Automaton
+from .deadlock import DeadlockSensor, Detection, SensingSettings
+from .models import State
+from .monitor import Assumption, Monitor
+from .planner import LocalPlanner, Settings
+from .waypoints import Waypoints
+from .workspace import Workspace
+
+FORMAT = "rmc-controller"
+VERSION = 1
+STUTTER_PERIOD = 0.2     # s between discrete steps while the inputs do not change
+
+
+class ControllerError(Exception):
+    """The controller cannot go on (for example: no initial state for the observed inputs)."""
+
+
+# ------------------------------------------------------------------------------ package data
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """One robot of the package: its model, start region and the names of its variables."""
+
+    name: str
+    model: RobotModel
+    start: str | None
+    region: str
+    target: str
+    blocked: str | None
+    memory: tuple[str, ...]
+    sensors: tuple[tuple[str, str], ...]           # (sensor name, variable)
+    actions: tuple[tuple[str, str, str], ...]      # (action name, activation, completion)
+
+
+@dataclass(frozen=True)
+class Package:
+    """What a generated package carries, read from its data directory."""
+
+    manifest: dict[str, Any]
+    automaton: Automaton
+    workspace: Workspace
+    monitor: Monitor
+    robots: tuple[RobotSpec, ...]
+    pairs: tuple[tuple[str, str, str], ...]        # (first, second, pairwise deadlock input)
+    sensors: tuple[tuple[str, str], ...]           # global sensors: (name, variable)
+    planner: Settings
+    sensing: SensingSettings
+
+    @classmethod
+    def load(cls, data: str | Path) -> Package:
+        data = Path(data)
+        manifest = json.loads((data / "manifest.json").read_text(encoding="utf-8"))
+        if manifest.get("format") != FORMAT or manifest.get("version") != VERSION:
+            raise ControllerError(f"{data}: not an {FORMAT} version {VERSION} package")
+        automaton = Automaton.loads((data / "automaton.json").read_text(encoding="utf-8"))
+        workspace = Workspace.loads((data / "workspace.json").read_text(encoding="utf-8"))
+        doc = json.loads((data / "assumptions.json").read_text(encoding="utf-8"))
+        monitor = Monitor([Assumption.from_json(a) for a in doc["safety"]],
+                          [Assumption.from_json(a) for a in doc["initial"]])
+        robots = tuple(RobotSpec(
+            r["name"], RobotModel(**r["model"]), r["start"], r["region"], r["target"], r["blocked"],
+            tuple(r["memory"]), tuple((s, v) for s, v in r["sensors"]),
+            tuple((a, on, done) for a, on, done in r["actions"])) for r in manifest["robots"])
+        return cls(manifest, automaton, workspace, monitor, robots,
+                   tuple((a, b, x) for a, b, x in manifest["pairs"]),
+                   tuple((s, v) for s, v in manifest["sensors"]),
+                   Settings(**manifest["planner"]), SensingSettings(**manifest["sensing"]))
+
+    def robot(self, name: str) -> RobotSpec:
+        for r in self.robots:
+            if r.name == name:
+                return r
+        raise KeyError(f"no robot `{name}` in this mission (robots: {', '.join(r.name for r in self.robots)})")
+
+
+# ------------------------------------------------------------------------------ observations
+
+@dataclass(frozen=True)
+class RobotObservation:
+    """What the controller needs to know of one robot: its state (see `models.State`), its sensors
+    and the completion of its actions, by name."""
+
+    position: tuple[float, ...]
+    velocity: tuple[float, ...]
+    heading: float = 0.0
+    acceleration: tuple[float, ...] | None = None
+    sensors: Mapping[str, bool] = field(default_factory=dict)
+    done: Mapping[str, bool] = field(default_factory=dict)
+
+    @property
+    def state(self) -> State:
+        return State(tuple(self.position), tuple(self.velocity), self.heading, self.acceleration)
+
+
+@dataclass(frozen=True)
+class Observation:
+    """One observation of the world at `time` (s): every robot, the dynamic obstacles in view (as
+    `agents.Agent`; `cooperative` ones avoid the robots too) and the global sensors."""
+
+    time: float
+    robots: Mapping[str, RobotObservation]
+    obstacles: Sequence[Agent] = ()
+    sensors: Mapping[str, bool] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class RobotCommand:
+    """For one robot: the reference velocity to track, the region it is in and the one it heads for,
+    the point it steers to, its active actions, and the planner's status ("ok" or "braking")."""
+
+    velocity: np.ndarray
+    region: str
+    target: str
+    waypoint: np.ndarray
+    actions: tuple[str, ...]
+    status: str
+    reason: str = ""
+    planner_ms: float = 0.0
+
+
+@dataclass
+class DeadlockEvent:
+    """A sensed deadlock: when, which robots, where they were and where they headed, the input it
+    raised (None when the spec has none: no deadlock resolution), whether the strategy answered, and
+    how many times it was sensed again while it lasted."""
+
+    time: float
+    robots: tuple[str, ...]
+    regions: tuple[str, ...]
+    targets: tuple[str, ...]
+    input: str | None
+    answered: bool
+    repeats: int = 0
+
+
+@dataclass(frozen=True)
+class Violation:
+    """An environment assumption broken by an observed step; `answered`: the strategy went on."""
+
+    time: float
+    text: str
+    where: str
+    answered: bool
+
+
+@dataclass(frozen=True, eq=False)
+class Commands:
+    """The controller's answer to one observation."""
+
+    time: float
+    robots: Mapping[str, RobotCommand]
+    state: int
+    stepped: bool
+    deadlock: DeadlockEvent | None = None
+    violations: tuple[Violation, ...] = ()
+
+    def __getitem__(self, robot: str) -> RobotCommand:
+        return self.robots[robot]
+
+
+# ------------------------------------------------------------------------------ the controller
+
+class Controller:
+    """Steps the strategy and plans every robot's motion (see the module docstring).
+
+    `seed` fixes the planners' symmetry-breaking perturbation; `planner` and `sensing` override the
+    package's settings; `stutter_period` is the time between discrete steps while inputs stay the same.
+    """
+
+    def __init__(self, data: str | Path | Package, *, seed: int = 0, planner: Settings | None = None,
+                 sensing: SensingSettings | None = None, stutter_period: float = STUTTER_PERIOD):
+        self.package = data if isinstance(data, Package) else Package.load(data)
+        pkg = self.package
+        self.workspace = pkg.workspace
+        self.automaton = pkg.automaton
+        self.settings = replace(planner or pkg.planner, seed=seed)
+        self.stutter_period = stutter_period
+        self.robots = tuple(r.name for r in pkg.robots)
+        self.planners = {r.name: LocalPlanner(r.model, None, replace(self.settings, seed=seed * 7919 + i))
+                         for i, r in enumerate(pkg.robots)}
+        clearance = max(p.dilated_radius for p in self.planners.values())
+        self.waypoints = Waypoints(self.workspace, clearance)
+        self.blocked = navigable.Blocked(self.workspace)
+        self.sensor = DeadlockSensor(
+            {r.name: r.model.max_speed for r in pkg.robots}, {r.name: r.model.radius for r in pkg.robots},
+            singles={r.name: r.blocked for r in pkg.robots if r.blocked},
+            pairs={(a, b): x for a, b, x in pkg.pairs}, settings=sensing or pkg.sensing)
+        self.state: int | None = None
+        self.inputs: dict[str, Any] = {}
+        self.regions: dict[str, str] = {}
+        self._last_step = -math.inf
+        self._broken: set[str] = set()
+        self.events: list[DeadlockEvent] = []
+        self._open: dict[tuple[str, ...], DeadlockEvent] = {}   # the last event of each robot set
+        self.violations: list[Violation] = []
+
+    # ---------------------------------------------------------------------------- helpers
+
+    def start_position(self, robot: str) -> np.ndarray:
+        """Where a robot waits in its start region (its anchor), for simulations."""
+        r = self.package.robot(robot)
+        return self.waypoints.anchors[r.start or self.workspace.regions[0].name].copy()
+
+    def outputs(self) -> dict[str, Any]:
+        """The strategy's current outputs by variable (empty before the first step)."""
+        if self.state is None:
+            return {}
+        a = self.automaton
+        return {a.variables[k].name: a.variables[k].value(a.values[self.state, k]) for k in a.outputs}
+
+    def _sense_region(self, robot: RobotSpec, position: Sequence[float]) -> str:
+        seen = self.workspace.locate(position)
+        current = self.regions.get(robot.name)
+        if seen is None:
+            if current is None:
+                raise ControllerError(f"robot {robot.name} at {tuple(round(float(x), 3) for x in position)} "
+                                      f"is in no region of map `{self.workspace.name}`")
+            return current
+        return seen
+
+    def _inputs(self, obs: Observation, regions: Mapping[str, str], detection: Detection | None) -> dict[str, Any]:
+        pkg = self.package
+        values: dict[str, Any] = {}
+        for r in pkg.robots:
+            o = obs.robots[r.name]
+            values[r.region] = regions[r.name]
+            for name, var in r.sensors:
+                values[var] = bool(o.sensors.get(name, False))
+            for name, _on, done in r.actions:
+                values[done] = bool(o.done.get(name, False))
+            if r.blocked:
+                values[r.blocked] = False
+        for name, var in pkg.sensors:
+            values[var] = bool(obs.sensors.get(name, False))
+        for _a, _b, x in pkg.pairs:
+            values[x] = False
+        if detection is not None and detection.input is not None:
+            values[detection.input] = True
+        return values
+
+    def _report(self, time: float, broken: list[Assumption], answered: bool) -> tuple[Violation, ...]:
+        """Violations that begin at this step (an assumption broken again and again counts once)."""
+        texts = {a.text for a in broken}
+        new = tuple(Violation(time, a.text, a.where, answered) for a in broken if a.text not in self._broken)
+        self._broken = texts
+        self.violations.extend(new)
+        return new
+
+    # ---------------------------------------------------------------------------- stepping
+
+    def step(self, obs: Observation) -> Commands:
+        pkg, a = self.package, self.automaton
+        missing = [r for r in self.robots if r not in obs.robots]
+        if missing:
+            raise ControllerError("the observation has no state for robot" + ("s " if len(missing) > 1 else " ")
+                                  + ", ".join(missing))
+        regions = {r.name: self._sense_region(r, obs.robots[r.name].position) for r in pkg.robots}
+        out = self.outputs()
+        detection = None
+        if self.state is not None:
+            speeds = {r: float(np.linalg.norm(obs.robots[r].velocity)) for r in self.robots}
+            positions = {r: obs.robots[r].position for r in self.robots}
+            moving = {r.name: out[r.target] != regions[r.name] for r in pkg.robots}
+            detection = self.sensor.update(obs.time, positions, speeds, moving)
+        inputs = self._inputs(obs, regions, detection)
+        stepped = False
+        violations: tuple[Violation, ...] = ()
+        event = None
+        if self.state is None:
+            broken = pkg.monitor.broken_initially(inputs)
+            first = a.initial_state(inputs)
+            if first is None:
+                why = "; ".join(b.text for b in broken) or "the strategy has no initial state for them"
+                raise ControllerError(f"cannot start: the observed inputs {_show(inputs)} are not a start the "
+                                      f"mission allows ({why})")
+            self.state, stepped = first, True
+        elif inputs != self.inputs or obs.time - self._last_step >= self.stutter_period - 1e-9:
+            now = a.valuation(self.state)
+            nxt = a.successor(self.state, inputs)
+            if nxt is None and detection is not None and detection.input is not None:
+                # the strategy cannot answer this deadlock (a red transition): go on without it
+                event = self._event(obs.time, detection, regions, out, answered=False)
+                inputs[detection.input] = False
+                detection = None
+                nxt = a.successor(self.state, inputs)
+            broken = pkg.monitor.broken(now, inputs)
+            violations = self._report(obs.time, broken, nxt is not None)
+            if nxt is None:
+                # no answer: carry on from a state of the strategy that matches what is observed (every
+                # state of the strategy is winning), keeping the goal it pursued when one matches
+                matching = a.states_with(inputs, int(a.goal[self.state]))
+                if len(matching):
+                    nxt = int(matching[0])
+            if nxt is not None:
+                self.state, stepped = nxt, True
+        if detection is not None:
+            event = self._event(obs.time, detection, regions, out,
+                                answered=detection.input is not None and stepped)
+        if stepped:
+            self._last_step = obs.time
+            self.inputs = inputs
+        moved = {r for r in self.robots if r in self.regions and regions[r] != self.regions[r]}
+        if moved:
+            self._open = {k: e for k, e in self._open.items() if not moved & set(k)}
+        self.regions = regions
+        return Commands(obs.time, self._plan(obs, regions), self.state, stepped, event, violations)
+
+    def _event(self, time: float, d: Detection, regions, out, *, answered: bool) -> DeadlockEvent:
+        """Record a sensed deadlock. A detection of the same robots in the same regions, heading for the
+        same targets, with no region change since the last one, is that deadlock still going on: it
+        counts as a repeat of the last event, not as a new one."""
+        pkg = self.package
+        e = DeadlockEvent(time, d.robots, tuple(regions[r] for r in d.robots),
+                          tuple(out[pkg.robot(r).target] for r in d.robots), d.input, answered)
+        last = self._open.get(d.robots)
+        if last is not None and (last.regions, last.targets) == (e.regions, e.targets):
+            last.repeats += 1
+            last.answered = last.answered or answered
+            return last
+        self.events.append(e)
+        self._open[d.robots] = e
+        return e
+
+    # ---------------------------------------------------------------------------- motion
+
+    def _agent(self, name: str, o: RobotObservation) -> Agent:
+        p = self.planners[name]
+        return Agent(tuple(o.position), tuple(o.velocity), p.model.radius, p.model.height, p.settings.epsilon,
+                     True, name)
+
+    def _plan(self, obs: Observation, regions: Mapping[str, str]) -> dict[str, RobotCommand]:
+        out = self.outputs()
+        pkg = self.package
+        agents = {r: self._agent(r, obs.robots[r]) for r in self.robots}
+        cooperative = [o for o in obs.obstacles if o.cooperative]
+        others = [o for o in obs.obstacles if not o.cooperative]
+        commands = {}
+        for r in pkg.robots:
+            o = obs.robots[r.name]
+            planner = self.planners[r.name]
+            region, target = regions[r.name], out[r.target]
+            p = np.asarray(o.position, dtype=float)
+            aim = self.waypoints.aim(region, target, p)
+            reach = planner.dilated_radius if p.size == 2 else math.hypot(planner.dilated_radius,
+                                                                           planner.dilated_half_height)
+            allowed = {region, target} | self._touched(p, reach)
+            ext = planner.local_extent
+            static = self.blocked.pieces(sorted(allowed), p - ext, p + ext)
+            neighbours = [agents[n] for n in self.robots if n != r.name] + cooperative
+            cmd = planner.step(o.state, aim, neighbours, others, static=static)
+            actions = tuple(name for name, on, _done in r.actions if out[on])
+            commands[r.name] = RobotCommand(cmd.velocity, region, target, aim, actions, cmd.status, cmd.reason,
+                                            cmd.timing.get("total_ms", 0.0))
+        return commands
+
+    def _touched(self, p: np.ndarray, reach: float) -> set[str]:
+        """Regions within `reach` of the robot's centre: never an obstacle while the robot overlaps them."""
+        from . import geometry
+
+        out = set()
+        for reg in self.workspace.regions:
+            if geometry.boundary_distances(reg.shape, p)[0] > -reach:
+                out.add(reg.name)
+        return out
+
+
+def _show(values: Mapping[str, Any]) -> str:
+    return "{" + ", ".join(f"{k}={v}" for k, v in sorted(values.items())) + "}"

@@ -1,0 +1,81 @@
+"""Deadlock sensing for the executor (DESIGN.md §9, Sect. 4.1 of the paper).
+
+A robot is *stuck* when the strategy sends it to another region and its speed stays below a threshold
+(a fraction of its top speed) for a dwell time. Two stuck robots closer than a distance (between their
+surfaces) are in *pairwise* deadlock (input x^ij), a stuck robot alone in *singleton* deadlock (x^i,
+which exists only with `dynamic obstacles`). The sensor reports rising edges: one event per detection,
+after which the robots' dwell timers start again, so a robot that stays stuck is reported again one
+dwell later. At most one event per update (the environment assumption "at most one deadlock input at a
+time"); others wait for the next update.
+
+>>> s = DeadlockSensor({"a": 1.0}, {"a": 0.2}, singles={"a": "a.blocked"}, pairs={})
+>>> [s.update(t, {"a": (0.0, 0.0)}, {"a": 0.0}, {"a": True}) for t in (0.0, 1.0, 2.0, 3.0)]
+[None, None, None, Detection(robots=('a',), input='a.blocked')]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SensingSettings:
+    speed_fraction: float = 0.1   # stuck below this fraction of the robot's top speed
+    dwell: float = 3.0            # ... for this long (s)
+    distance: float = 1.0         # two stuck robots closer than this (surface to surface, m) block each other
+
+
+@dataclass(frozen=True)
+class Detection:
+    robots: tuple[str, ...]
+    input: str | None             # the deadlock input to raise; None when the spec has none for it
+
+
+class DeadlockSensor:
+    """`max_speeds` and `radii` by robot; `singles` the singleton input of each robot that has one;
+    `pairs` the pairwise input of each (first, second) robot pair."""
+
+    def __init__(self, max_speeds: Mapping[str, float], radii: Mapping[str, float], *,
+                 singles: Mapping[str, str], pairs: Mapping[tuple[str, str], str],
+                 settings: SensingSettings = SensingSettings()):
+        self.robots = tuple(max_speeds)
+        self.max_speeds = dict(max_speeds)
+        self.radii = dict(radii)
+        self.singles = dict(singles)
+        self.pairs = {tuple(sorted(k)): v for k, v in pairs.items()}
+        self.settings = settings
+        self._slow_since: dict[str, float | None] = {r: None for r in self.robots}
+
+    def reset(self, robot: str, time: float | None = None) -> None:
+        """Start a robot's dwell timer again (after it was redirected, or when it moves)."""
+        self._slow_since[robot] = time
+
+    def update(self, time: float, positions: Mapping[str, object], speeds: Mapping[str, float],
+               moving: Mapping[str, bool]) -> Detection | None:
+        """One sensing step at `time`: `moving[r]` says whether the strategy sends r to another region."""
+        s = self.settings
+        stuck = []
+        for r in self.robots:
+            slow = moving[r] and speeds[r] < s.speed_fraction * self.max_speeds[r]
+            if not slow:
+                self._slow_since[r] = None
+                continue
+            if self._slow_since[r] is None:
+                self._slow_since[r] = time
+            if time - self._slow_since[r] >= s.dwell - 1e-9:
+                stuck.append(r)
+        if not stuck:
+            return None
+        for i, a in enumerate(stuck):
+            for b in stuck[i + 1:]:
+                gap = float(np.linalg.norm(np.subtract(positions[a], positions[b]))) - self.radii[a] - self.radii[b]
+                if gap < s.distance:
+                    for r in (a, b):
+                        self._slow_since[r] = time
+                    return Detection((a, b), self.pairs.get(tuple(sorted((a, b)))))
+        a = stuck[0]
+        self._slow_since[a] = time
+        return Detection((a,), self.singles.get(a))

@@ -1,0 +1,707 @@
+"""The simulator (DESIGN.md §9): a generated controller driving its robots among dynamic obstacles.
+
+Robots integrate their model's closed loop (`models.advance`) on the reference velocity the controller
+commands, once per planning period. Dynamic obstacles move among the regions along routes through the
+map's doorways (`waypoints`), of one of three kinds:
+
+- `constant`: straight legs at constant speed, ignoring everyone (the robots take full responsibility),
+  changing velocity at most at `OBSTACLE_ACCELERATION` (it slows down to turn at a route point), and
+  not coming closer than `COURTESY` to a robot (it waits, and after `GIVE_UP` seconds of waiting turns
+  to another route): it does not walk into a robot that has nowhere to go;
+- `cooperative`: the same routes, but planned with the local planner like a robot (reciprocal avoidance,
+  the paper's Sect. 7 setting);
+- `blocker`: scripted to walk to the narrowest passage of the map (the region with the smallest depth
+  among those with two or more neighbours), stop there for `blocker_hold` seconds, then walk on at
+  constant speed.
+
+The controller sees each obstacle's position and velocity, its radius grown by `sensing_margin` (the
+allowance a real perception system adds; collisions are counted with the true radii). Sensors follow
+random on/off processes, actions complete `action_time` after they are activated.
+Everything random comes from one seeded generator: a run is a function of the package and settings.
+
+Metrics (`Result.metrics`): `collisions` (pairs of agents whose true shapes overlap — distance below the
+sum of the true radii in 2D, overlapping cylinders in 3D — counted once per contact), `static_collisions`
+(a robot's true shape leaving the regions or entering a static obstacle, once per contact),
+`min_clearance` (least surface distance between two agents), `deadlocks` (deadlock events sensed by the
+controller), `deadlocks_resolved` (those after which a robot of the event entered the region the
+strategy sent it to, other than the one it was stuck in, within `resolve_window` seconds),
+`deadlocks_answered` (the strategy reacted), `assumption_violations`,
+`goals_reached` (system goals met, counted by the strategy's goal index), `steps`, `planner_ms_median`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from . import geometry
+from . import models as md
+from .agents import Agent
+from .controller import Controller, ControllerError, Observation, Package, RobotObservation
+from .planner import LocalPlanner
+
+KINDS = ("cooperative", "constant", "blocker")
+COURTESY = 1.0   # m: a constant-velocity obstacle does not come closer than this to a robot
+GIVE_UP = 10.0   # s: ... and after waiting this long for one, it turns to another route
+OBSTACLE_ACCELERATION = 0.2   # m/s²: constant-velocity obstacles change speed no faster than this
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    duration: float = 120.0        # simulated seconds
+    obstacles: int = 0             # dynamic obstacles
+    kind: str = "cooperative"      # of the obstacles: one of KINDS
+    obstacle_speed: float = 0.6    # fraction of the slowest robot's top speed
+    obstacle_radius: float = 0.25  # m (3D: the obstacle is the size of the first robot)
+    action_time: float = 1.0       # s from activation to completion
+    sensor_on: float = 10.0        # mean s a sensor stays on
+    sensor_off: float = 60.0       # mean s a sensor stays off
+    resolve_window: float = 60.0   # s within which a deadlock must be left to count as resolved
+    blocker_hold: float = 40.0     # s a blocker stands in the passage
+    sensing_margin: float = 0.1    # m added to an obstacle's radius when it is reported to the controller
+    random_start: bool = True      # start robots at random points of their start regions (else anchors)
+
+
+@dataclass
+class Result:
+    metrics: dict[str, Any]
+    times: np.ndarray
+    robots: dict[str, np.ndarray]            # positions over time
+    obstacles: list[np.ndarray]
+    obstacle_radius: float
+    regions: dict[str, list[str]]            # each robot's region over time
+    targets: dict[str, list[str]]            # and the region the strategy sent it to
+    events: list[dict[str, Any]]
+    violations: list[dict[str, Any]]
+    contacts: list[dict[str, Any]]           # each collision: when, which two agents, how deep
+    package: Package = field(repr=False)
+
+
+# ------------------------------------------------------------------------------ obstacles
+
+class _Obstacle:
+    """A dynamic obstacle walking along routes through the map's doorways."""
+
+    def __init__(self, name: str, kind: str, model: md.RobotModel, region: str, position: np.ndarray,
+                 ctl: Controller, rng: np.random.Generator, settings: SimulationSettings, choke: str | None):
+        self.name, self.kind, self.model = name, kind, model
+        self.region = region
+        self.state = md.State(tuple(position), tuple(np.zeros(position.size)), 0.0,
+                              None if position.size == 2 else (0.0, 0.0, 0.0))
+        self.ctl, self.rng, self.settings = ctl, rng, settings
+        self.route: list[tuple[np.ndarray, str]] = []
+        self.hold_until: float | None = None
+        self.waited = 0.0
+        self.held = False
+        self.choke = choke if kind == "blocker" else None
+        self.planner = (LocalPlanner(model, None, replace(ctl.settings, seed=int(rng.integers(1 << 30))))
+                        if kind == "cooperative" else None)
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.asarray(self.state.position, dtype=float)
+
+    def agent(self, margin: float = 0.0) -> Agent:
+        """The obstacle as others see it, its radius (and height) grown by `margin`."""
+        eps = self.planner.settings.epsilon if self.planner else 0.0
+        return Agent(self.state.position, self.state.velocity, self.model.radius + margin,
+                     self.model.height + 2 * margin * (self.position.size == 3), eps, self.kind == "cooperative",
+                     self.name)
+
+    def _plan_leg(self) -> None:
+        ws, wp = self.ctl.workspace, self.ctl.waypoints
+        if self.choke is not None and not self.held:
+            path = _region_path(ws, self.region, self.choke)
+            nxt = path[1] if len(path) > 1 else None
+        else:
+            nxt = str(self.rng.choice(ws.neighbours(self.region))) if ws.neighbours(self.region) else None
+        if nxt is None:              # at the choke region (or a region without neighbours): its anchor
+            self.route.append((wp.anchors[self.region], self.region))
+            return
+        door = wp.doorways[(self.region, nxt)]
+        end = wp.anchors[nxt] if nxt == self.choke and not self.held else _sample(wp, nxt, self.rng)
+        self.route += [(door.exit, self.region), (door.entry, nxt), (end, nxt)]
+
+    def step(self, t: float, dt: float, robots: Sequence[Agent]) -> None:
+        if self.hold_until is not None:
+            if t < self.hold_until:
+                self.state = replace(self.state, velocity=tuple(np.zeros(self.position.size)))
+                return
+            self.hold_until, self.held = None, True
+        if not self.route:
+            if self.choke is not None and not self.held and self.region == self.choke:
+                self.hold_until = t + self.settings.blocker_hold
+                self.route.append((self.ctl.waypoints.anchors[self.region], self.region))
+            else:
+                self._plan_leg()
+        goal, region = self.route[0]
+        p = self.position
+        if self.planner is None:
+            self._walk(goal, region, dt, robots)
+            return
+        allowed = sorted({self.region, region})
+        ext = self.planner.local_extent
+        static = self.ctl.blocked.pieces(allowed, p - ext, p + ext)
+        cmd = self.planner.step(self.state, goal, robots, (), static=static)
+        self.state, _ = md.advance(self.model, self.state, cmd.velocity, dt)
+        if np.linalg.norm(self.position - goal) < max(0.1, self.model.radius):
+            self._arrive(region)
+
+    def _walk(self, goal: np.ndarray, region: str, dt: float, robots: Sequence[Agent]) -> None:
+        """Constant-velocity legs with bounded acceleration: it speeds up to its top speed, slows down
+        to reach each route point (where it may turn), and stops rather than close in on a robot."""
+        p = self.position
+        v = np.asarray(self.state.velocity, dtype=float)
+        delta = goal - p
+        dist = float(np.linalg.norm(delta))
+        a = OBSTACLE_ACCELERATION
+        speed = min(self.model.max_speed, math.sqrt(2 * a * dist))
+        want = delta / dist * speed if dist > 1e-9 else np.zeros(p.size)
+        if self._would_bump(p, want * dt, robots):
+            want = np.zeros(p.size)
+            self.waited += dt
+            if self.waited >= GIVE_UP:          # a person who waits long enough goes elsewhere
+                self.route, self.waited = [], 0.0
+        else:
+            self.waited = 0.0
+        change = want - v
+        norm = float(np.linalg.norm(change))
+        if norm > a * dt:
+            change *= a * dt / norm
+        v = v + change
+        self.state = replace(self.state, position=tuple(p + v * dt), velocity=tuple(v))
+        if dist < max(0.05, self.model.max_speed * dt) and self.route:
+            self._arrive(region)
+
+    def _would_bump(self, p: np.ndarray, move: np.ndarray, robots: Sequence[Agent]) -> bool:
+        """Whether the move would bring the obstacle closer to a robot that is within `COURTESY` of
+        it (surface to surface): constant-velocity obstacles wait rather than walk into a robot."""
+        for a in robots:
+            q = np.asarray(a.position, dtype=float)
+            now = float(np.linalg.norm(q - p)) - a.radius - self.model.radius
+            after = float(np.linalg.norm(q - p - move)) - a.radius - self.model.radius
+            if after < COURTESY and after < now:
+                return True
+        return False
+
+    def _arrive(self, region: str) -> None:
+        self.route.pop(0)
+        self.region = region
+
+
+def _region_path(ws, start: str, goal: str) -> list[str]:
+    """A shortest path of regions (breadth first, neighbours in map order)."""
+    previous: dict[str, str | None] = {start: None}
+    frontier = [start]
+    while frontier and goal not in previous:
+        nxt = []
+        for r in frontier:
+            for n in ws.neighbours(r):
+                if n not in previous:
+                    previous[n] = r
+                    nxt.append(n)
+        frontier = nxt
+    if goal not in previous:
+        return [start]
+    path = [goal]
+    while previous[path[-1]] is not None:
+        path.append(previous[path[-1]])
+    return path[::-1]
+
+
+def _sample(wp, region: str, rng: np.random.Generator, clearance: float | None = None) -> np.ndarray:
+    """A random sample point of a region at least `clearance` deep (or half its depth)."""
+    P, depth = wp._samples[region]
+    need = min(wp.clearance if clearance is None else clearance, 0.5 * float(depth.max()))
+    P = P[depth >= need]
+    return P[int(rng.integers(len(P)))].copy()
+
+
+def _choke_region(ctl: Controller) -> str:
+    """The narrowest region with two or more neighbours (the map's passage), else the narrowest."""
+    wp, ws = ctl.waypoints, ctl.workspace
+    depth = {r.name: float(wp._samples[r.name][1].max()) for r in ws.regions}
+    passages = [r for r in depth if len(ws.neighbours(r)) >= 2] or list(depth)
+    return min(passages, key=lambda r: (depth[r], ws.region_names.index(r)))
+
+
+# ------------------------------------------------------------------------------ metrics
+
+def _separation(p: np.ndarray, q: np.ndarray, r1: float, r2: float, h1: float, h2: float) -> float:
+    """Surface distance between two agents' true shapes (negative when they overlap)."""
+    if p.size == 2:
+        return float(np.linalg.norm(p - q)) - r1 - r2
+    horizontal = float(np.linalg.norm(p[:2] - q[:2])) - r1 - r2
+    vertical = abs(float(p[2] - q[2])) - h1 - h2
+    return max(horizontal, vertical)
+
+
+def _footprint(p: np.ndarray, radius: float, half_height: float) -> np.ndarray:
+    from .iris import cylinder_points
+
+    return np.vstack([p, cylinder_points(p, radius, half_height)])
+
+
+def _outside_free(ctl: Controller, points: np.ndarray) -> bool:
+    """Whether some point lies in no region or inside a static obstacle (beyond the tolerance)."""
+    ws = ctl.workspace
+    tol = 1e-3
+    inside = np.zeros(len(points), dtype=bool)
+    for r in ws.regions:
+        inside |= geometry.contains_points(r.shape, points, tol)
+    if not inside.all():
+        return True
+    for o in ws.obstacles:
+        if np.any(geometry.boundary_distances(o.shape, points) > tol):
+            return True
+    return False
+
+
+# ------------------------------------------------------------------------------ the run
+
+def _start_states(ctl: Controller, rng: np.random.Generator, settings: SimulationSettings) -> dict[str, md.State]:
+    states: dict[str, md.State] = {}
+    taken: list[tuple[np.ndarray, float]] = []
+    regions = ctl.workspace.region_names
+    for r in ctl.package.robots:
+        region = r.start or regions[int(rng.integers(len(regions)))]
+        p = ctl.waypoints.anchors[region].copy()
+        if settings.random_start:
+            for _ in range(50):
+                q = _sample(ctl.waypoints, region, rng)
+                if all(np.linalg.norm(q - o) > rad + r.model.radius + 0.3 for o, rad in taken):
+                    p = q
+                    break
+        taken.append((p, r.model.radius))
+        heading = float(rng.uniform(-math.pi, math.pi)) if r.model.controller == "lqr_unicycle" else 0.0
+        states[r.name] = md.State(tuple(p), tuple(np.zeros(p.size)), heading,
+                                  None if p.size == 2 else (0.0, 0.0, 0.0))
+    return states
+
+
+def _obstacle_model(ctl: Controller, settings: SimulationSettings) -> md.RobotModel:
+    """The obstacles' model: the holonomic robot (2D) or the quadrotor (3D), resized and slowed
+    (the tracking tables of the base model stay valid: they only shrink the reachable velocities)."""
+    first = ctl.package.robots[0].model
+    speed = settings.obstacle_speed * min(r.model.max_speed for r in ctl.package.robots)
+    if first.dimension == 3:
+        return replace(md.model("quadrotor"), radius=first.radius, height=first.height, max_speed=speed)
+    return replace(md.model("holonomic"), radius=settings.obstacle_radius, max_speed=speed)
+
+
+def _obstacles(ctl: Controller, rng: np.random.Generator, settings: SimulationSettings,
+               robots: dict[str, md.State]) -> list[_Obstacle]:
+    if settings.kind not in KINDS:
+        raise ValueError(f"unknown obstacle kind `{settings.kind}` (one of {', '.join(KINDS)})")
+    model = _obstacle_model(ctl, settings)
+    starts = {r.start for r in ctl.package.robots}
+    regions = [r for r in ctl.workspace.region_names if r not in starts] or list(ctl.workspace.region_names)
+    choke = _choke_region(ctl)
+    out = []
+    for k in range(settings.obstacles):
+        for _ in range(100):
+            region = regions[int(rng.integers(len(regions)))]
+            p = _sample(ctl.waypoints, region, rng, model.radius + 0.1)
+            clear = all(np.linalg.norm(p - np.asarray(s.position)) > 2 * model.radius + 1.0 for s in robots.values())
+            clear = clear and all(np.linalg.norm(p - o.position) > 3 * model.radius for o in out)
+            if clear:
+                break
+        out.append(_Obstacle(f"obstacle{k + 1}", settings.kind, model, region, p, ctl, rng, settings, choke))
+    return out
+
+
+def simulate(package: Package | str | Path, *, seed: int = 0, settings: SimulationSettings | None = None,
+             progress: Callable[[float], None] | None = None, **overrides: Any) -> Result:
+    """Run a controller package in the simulator. `overrides` are fields of `SimulationSettings`."""
+    settings = replace(settings or SimulationSettings(), **overrides)
+    pkg = package if isinstance(package, Package) else Package.load(_data_dir(package))
+    ctl = Controller(pkg, seed=seed)
+    rng = np.random.default_rng(seed)
+    dt = ctl.settings.dt
+    states = _start_states(ctl, rng, settings)
+    obstacles = _obstacles(ctl, rng, settings, states)
+    models = {r.name: r.model for r in pkg.robots}
+    sensors = {(r.name, s): False for r in pkg.robots for s, _v in r.sensors} | {("", s): False for s, _v in pkg.sensors}
+    sensor_switch = {k: float(rng.exponential(settings.sensor_off)) for k in sorted(sensors)}
+    active_since: dict[tuple[str, str], float] = {}
+    done = {(r.name, a): False for r in pkg.robots for a, _on, _d in r.actions}
+    steps = int(round(settings.duration / dt))
+    names = list(states)
+    agents_r = {n: (models[n].radius, models[n].half_height) for n in names}
+    contact: set[tuple[str, str]] = set()
+    contacts: list[dict[str, Any]] = []
+    static_contact: set[str] = set()
+    collisions = static_collisions = 0
+    min_clear = math.inf
+    planner_ms: list[float] = []
+    traj = {n: [] for n in names}
+    obs_traj: list[list[np.ndarray]] = [[] for _ in obstacles]
+    region_log: dict[str, list[str]] = {n: [] for n in names}
+    target_log: dict[str, list[str]] = {n: [] for n in names}
+    times = []
+    goals = 0
+    last_goal = None
+    braking = 0
+    t = 0.0
+    for k in range(steps + 1):
+        t = k * dt
+        for key in sorted(sensor_switch):
+            if t >= sensor_switch[key]:
+                sensors[key] = not sensors[key]
+                sensor_switch[key] = t + float(rng.exponential(settings.sensor_on if sensors[key] else settings.sensor_off))
+        obs = Observation(t, {n: RobotObservation(
+            states[n].position, states[n].velocity, states[n].heading, states[n].acceleration,
+            {s: sensors[(n, s)] for s, _v in pkg.robot(n).sensors},
+            {a: done[(n, a)] for a, _on, _d in pkg.robot(n).actions}) for n in names},
+            tuple(o.agent(settings.sensing_margin) for o in obstacles),
+            {s: sensors[("", s)] for s, _v in pkg.sensors})
+        cmd = ctl.step(obs)
+        goal = int(ctl.automaton.goal[cmd.state])
+        if last_goal is not None and goal != last_goal:
+            goals += 1
+        last_goal = goal
+        times.append(t)
+        for n in names:
+            traj[n].append(np.asarray(states[n].position, dtype=float))
+            region_log[n].append(cmd[n].region)
+            target_log[n].append(cmd[n].target)
+        for j, o in enumerate(obstacles):
+            obs_traj[j].append(o.position.copy())
+        # clearance and collisions at this instant (true shapes)
+        positions = [(n, np.asarray(states[n].position, dtype=float), *agents_r[n]) for n in names]
+        positions += [(o.name, o.position, o.model.radius, o.model.half_height) for o in obstacles]
+        for i in range(len(positions)):
+            for j in range(i + 1, len(positions)):
+                a, b = positions[i], positions[j]
+                if a[0].startswith("obstacle") and b[0].startswith("obstacle"):
+                    continue            # obstacles among themselves are not the robots' business
+                gap = _separation(a[1], b[1], a[2], b[2], a[3], b[3])
+                min_clear = min(min_clear, gap)
+                pair = (a[0], b[0])
+                if gap < 0:
+                    if pair not in contact:
+                        collisions += 1
+                        contact.add(pair)
+                        contacts.append({"time": round(t, 3), "agents": list(pair), "gap": round(gap, 4)})
+                else:
+                    contact.discard(pair)
+        for n, p, r, h in positions[:len(names)]:
+            if _outside_free(ctl, _footprint(p, r, h)):
+                if n not in static_contact:
+                    static_collisions += 1
+                    static_contact.add(n)
+            else:
+                static_contact.discard(n)
+        if k == steps:
+            break
+        # actions: done `action_time` after activation, undone when deactivated
+        for r in pkg.robots:
+            for a, _on, _d in r.actions:
+                key = (r.name, a)
+                if a in cmd[r.name].actions:
+                    active_since.setdefault(key, t)
+                    done[key] = t - active_since[key] >= settings.action_time - 1e-9
+                else:
+                    active_since.pop(key, None)
+                    done[key] = False
+        for n in names:
+            c = cmd[n]
+            planner_ms.append(c.planner_ms)
+            braking += c.status != "ok"
+            states[n], _ = md.advance(models[n], states[n], c.velocity, dt)
+        robot_agents = [ctl._agent(n, obs.robots[n]) for n in names]
+        for o in obstacles:
+            o.step(t, dt, robot_agents)
+        if progress is not None:
+            progress((k + 1) / steps)
+    events = [asdict(e) for e in ctl.events]
+    resolved = 0
+    for e in events:
+        e["resolved"] = _resolved(e, region_log, target_log, settings.resolve_window, dt)
+        resolved += e["resolved"]
+    metrics = {
+        "seed": seed,
+        "duration": settings.duration,
+        "obstacles": settings.obstacles,
+        "obstacle_kind": settings.kind,
+        "collisions": collisions,
+        "static_collisions": static_collisions,
+        "min_clearance": round(min_clear, 4) if math.isfinite(min_clear) else None,
+        "deadlocks": len(events),
+        "deadlocks_resolved": resolved,
+        "deadlocks_answered": sum(e["answered"] for e in events),
+        "assumption_violations": len(ctl.violations),
+        "goals_reached": goals,
+        "steps": steps,
+        "braking_steps": braking,
+        "planner_ms_median": round(float(np.median(planner_ms)), 3) if planner_ms else 0.0,
+    }
+    return Result(metrics, np.array(times), {n: np.array(v) for n, v in traj.items()},
+                  [np.array(v) for v in obs_traj], obstacles[0].model.radius if obstacles else 0.0, region_log,
+                  target_log, events, [asdict(v) for v in ctl.violations], contacts, pkg)
+
+
+def _resolved(event: dict, regions: dict[str, list[str]], targets: dict[str, list[str]], window: float,
+              dt: float) -> bool:
+    """Whether a robot of the event completed a transition the strategy asked for (it entered the
+    region it was sent to, other than the one it was stuck in) within `window` seconds after it."""
+    start = int(round(event["time"] / dt))
+    stop = start + int(round(window / dt)) + 1
+    for robot, stuck in zip(event["robots"], event["regions"]):
+        seen, sent = regions[robot], targets[robot]
+        for k in range(start + 1, min(len(seen), stop)):
+            if seen[k] != stuck and seen[k] != seen[k - 1] and seen[k] == sent[k - 1]:
+                return True
+    return False
+
+
+def _data_dir(path: str | Path) -> Path:
+    """The data directory of a package given as its data, its import package or its project folder."""
+    p = Path(path)
+    for candidate in (p, p / "data", p / p.name / "data"):
+        if (candidate / "manifest.json").is_file():
+            return candidate
+    raise ControllerError(f"`{p}` is not a controller package (no data/manifest.json); "
+                          "make one with `rmc compile MISSION.rml -o DIR`")
+
+
+# ------------------------------------------------------------------------------ figures
+
+def _draw_map(ax, ws) -> None:
+    from matplotlib.patches import Polygon as Patch
+
+    for r in ws.regions:
+        ring = geometry.vertices(geometry.bounding_box(r.shape)) if ws.dimension == 3 else None
+        if ring is None:
+            pts = geometry.triangulate(r.shape) if not geometry.is_convex(r.shape) else [geometry.vertices(r.shape)]
+            for tri in pts:
+                ax.add_patch(Patch(np.asarray(tri), closed=True, facecolor="#f2f2f2", edgecolor="none"))
+            outline = np.asarray(geometry.vertices(r.shape))
+            ax.add_patch(Patch(outline, closed=True, fill=False, edgecolor="#999999", linewidth=0.8))
+            c = np.mean(outline, axis=0)
+            ax.text(c[0], c[1], r.name, ha="center", va="center", fontsize=7, color="#666666")
+    for o in ws.obstacles:
+        for part in geometry.convex_parts(o.shape):
+            if ws.dimension == 2:
+                from scipy.spatial import ConvexHull
+
+                hull = np.asarray(part)[ConvexHull(part).vertices]
+                ax.add_patch(Patch(hull, closed=True, facecolor="#555555", edgecolor="none"))
+
+
+COLOURS = ("tab:blue", "tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:cyan")
+
+
+def draw(ax, result: Result, title: str | None = None) -> None:
+    """Trajectories of one run on a matplotlib axis (2D, or a 3D axis for 3D maps): robots in colour
+    from their start dot, obstacles dashed orange, deadlock events as crosses (green resolved, red not)."""
+    ws = result.package.workspace
+    box = geometry.bounding_box(ws.boundary)
+    three = ws.dimension == 3
+    if not three:
+        _draw_map(ax, ws)
+    dt = float(result.times[1] - result.times[0]) if len(result.times) > 1 else 1.0
+    for i, (n, P) in enumerate(result.robots.items()):
+        if len(P):
+            c = COLOURS[i % len(COLOURS)]
+            ax.plot(*P.T, color=c, linewidth=1.2, label=n)
+            ax.plot(*P[0], "o", color=c, markersize=4)
+    for j, P in enumerate(result.obstacles):
+        if len(P):
+            ax.plot(*P.T, color="tab:orange", linewidth=0.8, linestyle="--",
+                    label="dynamic obstacle" if j == 0 else None)
+    for e in result.events:
+        P = result.robots[e["robots"][0]]
+        k = min(len(P) - 1, int(round(e["time"] / dt)))
+        ax.plot(*P[k], "x", color="green" if e["resolved"] else "red", markersize=7)
+    ax.set_xlim(box.lo[0], box.hi[0])
+    ax.set_ylim(box.lo[1], box.hi[1])
+    if three:
+        ax.set_zlim(box.lo[2], box.hi[2])
+    else:
+        ax.set_aspect("equal")
+    m = result.metrics
+    if title is None:
+        title = (f"{result.package.manifest['mission']}: seed {m['seed']}, {m['obstacles']} {m['obstacle_kind']} "
+                 f"obstacle(s), {m['collisions']} collisions, {m['deadlocks_resolved']}/{m['deadlocks']} "
+                 "deadlocks resolved")
+    ax.set_title(title, fontsize=8)
+    ax.legend(fontsize=7, loc="upper right")
+
+
+def save(fig, path: str | Path) -> Path:
+    """Save a figure as png or svg (svg without date and with a fixed hash salt: deterministic)."""
+    import matplotlib
+
+    path = Path(path)
+    if path.suffix == ".svg":
+        matplotlib.rcParams["svg.hashsalt"] = "rmc"
+        fig.savefig(path, metadata={"Date": None})
+    else:
+        fig.savefig(path, dpi=120)
+    return path
+
+
+def plot(result: Result, path: str | Path) -> Path:
+    """`draw` one run to a png or svg file."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(7, 5))
+    ax = fig.add_subplot(111, projection="3d" if result.package.workspace.dimension == 3 else None)
+    draw(ax, result)
+    fig.tight_layout()
+    save(fig, path)
+    plt.close(fig)
+    return Path(path)
+
+
+def animate(result: Result, path: str | Path, *, fps: int = 10, speedup: float = 4.0) -> Path:
+    """An animation of the run (gif with pillow; mp4 needs ffmpeg on the PATH)."""
+    import shutil
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
+
+    path = Path(path)
+    if path.suffix == ".mp4" and shutil.which("ffmpeg") is None:
+        raise ControllerError("writing .mp4 needs ffmpeg on the PATH; write a .gif instead")
+    if path.suffix not in (".gif", ".mp4"):
+        raise ControllerError(f"cannot animate to `{path}`: write .gif or .mp4")
+    ws = result.package.workspace
+    dt = float(result.times[1] - result.times[0]) if len(result.times) > 1 else 0.1
+    stride = max(1, int(round(speedup / (fps * dt))))
+    frames = range(0, len(result.times), stride)
+    fig = plt.figure(figsize=(6, 4.5))
+    three = ws.dimension == 3
+    ax = fig.add_subplot(111, projection="3d") if three else fig.add_subplot(111)
+    box = geometry.bounding_box(ws.boundary)
+
+    def draw(k: int):
+        ax.clear()
+        if not three:
+            _draw_map(ax, ws)
+            ax.set_aspect("equal")
+        ax.set_xlim(box.lo[0], box.hi[0])
+        ax.set_ylim(box.lo[1], box.hi[1])
+        if three:
+            ax.set_zlim(box.lo[2], box.hi[2])
+        for i, (n, P) in enumerate(result.robots.items()):
+            c = COLOURS[i % len(COLOURS)]
+            ax.plot(*P[:k + 1].T, color=c, linewidth=0.8)
+            ax.scatter(*P[k], color=c, s=30)
+        for P in result.obstacles:
+            ax.scatter(*P[k], color="tab:orange", s=30)
+        ax.set_title(f"t = {result.times[k]:.1f} s", fontsize=8)
+
+    anim = FuncAnimation(fig, draw, frames=frames)
+    writer = PillowWriter(fps=fps) if path.suffix == ".gif" else FFMpegWriter(fps=fps)
+    anim.save(str(path), writer=writer)
+    plt.close(fig)
+    return path
+
+
+# ------------------------------------------------------------------------------ command line
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The simulator's options (shared by `rmc simulate` and `python -m <package> simulate`)."""
+    d = SimulationSettings()
+    p.add_argument("--seed", type=int, default=0, help="seed of the run (start points, obstacles, sensors)")
+    p.add_argument("--obstacles", type=int, default=0, metavar="K", help="number of dynamic obstacles")
+    p.add_argument("--kind", choices=KINDS, default=d.kind, help="how the dynamic obstacles move")
+    p.add_argument("--duration", type=float, default=d.duration, metavar="S", help="simulated seconds")
+    p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    p.add_argument("--plot", metavar="OUT", help="draw the trajectories to OUT.png or OUT.svg")
+    p.add_argument("--animate", metavar="OUT", help="write an animation to OUT.gif (or .mp4 with ffmpeg)")
+
+
+def run(package: Package | str | Path, args: argparse.Namespace, *, out=sys.stdout) -> int:
+    """Simulate with parsed options, print the summary (or JSON), write figures; the exit code."""
+    if args.obstacles < 0 or args.duration <= 0:
+        raise ControllerError("--obstacles takes a count of obstacles and --duration a positive time")
+    for option, target in (("--plot", args.plot), ("--animate", args.animate)):
+        if target and option == "--plot" and Path(target).suffix not in (".png", ".svg"):
+            raise ControllerError(f"cannot draw `{target}`: the plot is written as .png or .svg")
+    bar = None
+    progress = None
+    if not args.json and sys.stderr.isatty():
+        from rich.progress import Progress
+
+        bar = Progress(transient=True)
+        bar.start()
+        task = bar.add_task("simulating", total=1.0)
+        progress = lambda f: bar.update(task, completed=f)  # noqa: E731
+    try:
+        result = simulate(package, seed=args.seed, obstacles=args.obstacles, kind=args.kind,
+                          duration=args.duration, progress=progress)
+    finally:
+        if bar is not None:
+            bar.stop()
+    if args.plot:
+        plot(result, args.plot)
+        result.metrics["plot"] = args.plot
+    if args.animate:
+        animate(result, args.animate)
+        result.metrics["animation"] = args.animate
+    if args.json:
+        print(json.dumps(result.metrics, indent=2, sort_keys=True), file=out)
+    else:
+        render(result, out)
+    return 0
+
+
+def render(result: Result, out=sys.stdout) -> None:
+    """A one-screen summary of a run (rich)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(file=out, highlight=False, width=None if out.isatty() else 100, no_color=not out.isatty())
+    m = result.metrics
+    pkg = result.package
+    console.print(f"[bold]simulated[/bold] {pkg.manifest['mission']}: {m['duration']:g} s, seed {m['seed']}, "
+                  f"{m['obstacles']} {m['obstacle_kind']} dynamic obstacle(s)")
+    table = Table("metric", "value", title="Run", title_justify="left")
+    rows = [("collisions (true radii)", m["collisions"]), ("static collisions", m["static_collisions"]),
+            ("minimum clearance (m)", m["min_clearance"]),
+            ("deadlocks sensed", m["deadlocks"]), ("deadlocks resolved", m["deadlocks_resolved"]),
+            ("answered by the strategy", m["deadlocks_answered"]),
+            ("assumption violations", m["assumption_violations"]), ("goals reached", m["goals_reached"]),
+            ("steps", m["steps"]), ("planner median (ms)", m["planner_ms_median"])]
+    for k, v in rows:
+        table.add_row(k, "-" if v is None else str(v))
+    console.print(table)
+    for v in result.violations[:5]:
+        console.print(f"  assumption broken at t = {v['time']:.1f} s: {v['text']} ({v['where']})"
+                      + ("" if v["answered"] else " — no answer, the controller held its state"))
+    for key, what in (("plot", "trajectories"), ("animation", "animation")):
+        if key in m:
+            console.print(f"{what}: {m[key]}")
+
+
+def main(argv: Sequence[str], *, package: str | Path, prog: str) -> int:
+    """`python -m <package> simulate ...`."""
+    parser = argparse.ArgumentParser(prog=prog, description="Run this controller package in the simulator.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sim = sub.add_parser("simulate", help="simulate the mission and print its metrics")
+    add_arguments(sim)
+    args = parser.parse_args(list(argv))
+    if args.command != "simulate":
+        parser.print_help()
+        return 1
+    try:
+        return run(package, args)
+    except ControllerError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1

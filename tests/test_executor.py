@@ -1,0 +1,199 @@
+"""The executor's parts: the compact automaton, the assumption monitor, deadlock sensing, waypoints."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from rmc.compiler.codegen import automaton_of
+from rmc.compiler.driver import compile_spec
+from rmc.compiler.encoding import decode_valuation
+from rmc.compiler.diagnostics import Reporter
+from rmc.compiler.maps import load_workspace as _load
+from rmc.compiler.printers.json import expr_to_json
+from rmc.compiler.synth import synthesize
+from rmc.runtime import geometry
+from rmc.runtime.automaton import Automaton, Variable
+from rmc.runtime.deadlock import DeadlockSensor, Detection, SensingSettings
+from rmc.runtime.monitor import Assumption, Monitor, evaluate
+from rmc.runtime.waypoints import Waypoints
+from conftest import EXAMPLES
+
+
+def load_workspace(path):
+    reporter = Reporter()
+    ws = _load(path, reporter)
+    reporter.check()
+    return ws
+
+
+@pytest.fixture(scope="module")
+def example1():
+    compiled = compile_spec(EXAMPLES / "example1" / "example1.rml")
+    result = synthesize(compiled.spec, strategy=True)
+    return compiled, result.strategy
+
+
+# ---------------------------------------------------------------------------- automaton
+
+def test_automaton_is_the_machine_over_user_variables(example1):
+    compiled, machine = example1
+    a = automaton_of(machine, compiled.spec)
+    assert len(a) == len(machine) and a.edges == sum(len(n.successors) for n in machine.nodes)
+    assert [v.name for v in a.variables] == [v.name for v in compiled.spec.variables]
+    for i, node in enumerate(machine.nodes):
+        assert a.valuation(i) == decode_valuation(compiled.spec, machine.assignment(i))
+        for s in node.successors:
+            inputs = {a.variables[k].name: a.variables[k].value(a.values[s, k]) for k in a.inputs}
+            # one successor per next input: stepping by the inputs finds exactly this one
+            assert a.successor(i, inputs) == s
+    for s in machine.initial:
+        inputs = {a.variables[k].name: a.variables[k].value(a.values[s, k]) for k in a.inputs}
+        assert a.initial_state(inputs) == s
+
+
+def test_automaton_round_trips_and_is_deterministic(example1):
+    compiled, machine = example1
+    a = automaton_of(machine, compiled.spec)
+    text = a.dumps()
+    assert Automaton.loads(text) == a
+    assert Automaton.loads(text).dumps() == text
+    assert automaton_of(machine, compiled.spec).dumps() == text
+
+
+def test_automaton_rejects_unknown_values(example1):
+    compiled, machine = example1
+    a = automaton_of(machine, compiled.spec)
+    inputs = {a.variables[k].name: a.variables[k].value(a.values[0, k]) for k in a.inputs}
+    with pytest.raises(KeyError, match="no value 'kitchen'"):
+        a.successor(0, {**inputs, "blue.region": "kitchen"})
+    with pytest.raises(KeyError, match="no value for input"):
+        a.successor(0, {})
+    with pytest.raises(ValueError, match="rmc-automaton"):
+        Automaton.loads('{"format": "something"}')
+
+
+def test_unanswered_input_has_no_successor():
+    a = Automaton((Variable("x", "env"), Variable("y", "sys")), np.array([[0, 0], [1, 1]]), np.array([0, 0]),
+                  np.array([0, 1, 2]), np.array([1, 1]), (0,))
+    assert a.successor(0, {"x": True}) == 1
+    assert a.successor(0, {"x": False}) is None
+
+
+# ---------------------------------------------------------------------------- monitor
+
+@given(st.booleans(), st.booleans(), st.booleans())
+def test_evaluate_operators(a, b, c):
+    now, nxt = {"a": a, "b": b, "r": "x" if c else "y"}, {"a": b, "b": a, "r": "y"}
+    assert evaluate(["and", ["var", "a"], ["not", ["var", "b"]]], now) == (a and not b)
+    assert evaluate(["or", ["var", "a"], ["var", "b"], False], now) == (a or b)
+    assert evaluate(["implies", ["var", "a"], ["var", "b"]], now) == ((not a) or b)
+    assert evaluate(["iff", ["var", "a"], ["var", "b"]], now) == (a == b)
+    assert evaluate(["eq", "r", "x"], now) == c
+    assert evaluate(["next", ["var", "a"]], now, nxt) == b
+    assert evaluate(["next", ["eq", "r", "y"]], now, nxt)
+    assert evaluate(True, now) and not evaluate(False, now)
+
+
+def test_evaluate_rejects_what_it_cannot_judge():
+    with pytest.raises(ValueError, match="one state"):
+        evaluate(["next", ["var", "a"]], {"a": True})
+    with pytest.raises(ValueError, match="unknown operator"):
+        evaluate(["xor", True, False], {})
+
+
+def test_monitor_on_the_motion_assumptions(example1):
+    compiled, machine = example1
+    spec = compiled.spec
+    monitor = Monitor([Assumption(expr_to_json(f.expr), f.provenance.note) for f in spec.env_safety],
+                      [Assumption(expr_to_json(f.expr), f.provenance.note) for f in spec.env_init])
+    a = automaton_of(machine, spec)
+    # every transition of the strategy (no recovery here) keeps every assumption
+    for i in range(len(a)):
+        for s in a.successor_states(i):
+            assert monitor.broken(a.valuation(i), a.valuation(int(s))) == []
+    start = a.valuation(a.initial[0])
+    assert monitor.broken_initially(start) == []
+    assert [x.text for x in monitor.broken_initially({**start, "blue.region": "G2"})] == ["start region"]
+    # blue, in G1 heading for G1, appears in G2: a teleport breaks "ends in one of them"
+    now = {**start, "blue.target": "G1"}
+    broken = monitor.broken(now, {**start, "blue.region": "G2"})
+    assert [x.text for x in broken] == ["blue heading from G1 to G1 ends in one of them (ψe, Def. 2)"]
+
+
+# ---------------------------------------------------------------------------- deadlock sensing
+
+def _sensor(**kw):
+    return DeadlockSensor({"a": 1.0, "b": 1.0, "c": 1.0}, {"a": 0.2, "b": 0.2, "c": 0.2},
+                          singles=kw.get("singles", {"a": "a.blocked", "b": "b.blocked", "c": "c.blocked"}),
+                          pairs={("b", "a"): "a.b.blocked"}, settings=SensingSettings(0.1, 2.0, 1.0))
+
+
+def test_singleton_deadlock_after_the_dwell_time_then_again_one_dwell_later():
+    s = _sensor()
+    pos = {"a": (0, 0), "b": (5, 0), "c": (9, 0)}
+    speeds = {"a": 0.05, "b": 1.0, "c": 1.0}
+    moving = {"a": True, "b": True, "c": True}
+    seen = [s.update(t / 10, pos, speeds, moving) for t in range(0, 61)]
+    times = [t / 10 for t, d in enumerate(seen) if d is not None]
+    assert times == [2.0, 4.0, 6.0]
+    assert seen[20] == Detection(("a",), "a.blocked")
+
+
+def test_no_deadlock_when_moving_fast_or_not_sent_anywhere():
+    s = _sensor()
+    pos = {"a": (0, 0), "b": (5, 0), "c": (9, 0)}
+    for t in range(50):
+        assert s.update(t / 10, pos, {"a": 0.5, "b": 0.0, "c": 0.0}, {"a": True, "b": False, "c": False}) is None
+
+
+def test_pairwise_deadlock_when_two_stuck_robots_are_close():
+    s = _sensor()
+    pos = {"a": (0, 0), "b": (0.9, 0), "c": (9, 0)}
+    stuck = {"a": 0.0, "b": 0.0, "c": 0.0}
+    moving = {"a": True, "b": True, "c": True}
+    events = [d for t in range(0, 23) if (d := s.update(t / 10, pos, stuck, moving))]
+    # one event per update: the pair first, the lone robot c at the next update
+    assert events[:2] == [Detection(("a", "b"), "a.b.blocked"), Detection(("c",), "c.blocked")]
+
+
+def test_deadlock_without_an_input_is_still_sensed():
+    s = _sensor(singles={})
+    pos = {"a": (0, 0), "b": (5, 0), "c": (9, 0)}
+    d = [s.update(t / 10, pos, {"a": 0.0, "b": 1, "c": 1}, {"a": True, "b": True, "c": True}) for t in range(21)]
+    assert d[-1] == Detection(("a",), None)
+
+
+# ---------------------------------------------------------------------------- waypoints
+
+@pytest.mark.parametrize("rmap", sorted(EXAMPLES.glob("*/*.rmap")), ids=lambda p: p.stem)
+def test_waypoints_lie_where_they_should(rmap):
+    ws = load_workspace(rmap)
+    wp = Waypoints(ws, 0.35)
+    for r in ws.regions:
+        assert geometry.boundary_distances(r.shape, wp.anchors[r.name])[0] > 0
+    for (a, b), door in wp.doorways.items():
+        assert ws.locate(door.entry) == b, (a, b)
+        assert ws.locate(door.exit) == a, (a, b)
+        # from the exit the way into the target is a straight line through α ∪ β
+        assert wp.within((a, b), door.exit, door.entry), (a, b)
+        assert np.array_equal(wp.aim(a, b, door.exit), door.entry)
+    assert Waypoints(ws, 0.35).anchors.keys() == wp.anchors.keys()
+
+
+def test_aim_goes_through_the_doorway_first():
+    ws = load_workspace(EXAMPLES / "garbage_collection" / "house.rmap")
+    wp = Waypoints(ws, 0.3)
+    door = wp.doorways[("hall", "living_room")]
+    # from the bottom of the hall the straight line to the living room would cross the kitchen
+    assert np.array_equal(wp.aim("hall", "living_room", (5.8, 0.3)), door.exit)
+    assert np.array_equal(wp.aim("hall", "living_room", door.exit), door.entry)
+    assert np.array_equal(wp.aim("hall", "hall", (5.8, 0.3)), wp.anchors["hall"])
+
+
+def test_thin_regions_get_waypoints_inside():
+    ws = load_workspace(EXAMPLES / "quadrotors" / "twofloor.rmap")
+    wp = Waypoints(ws, 0.4)
+    entry = wp.doorways[("ground_floor", "opening")].entry
+    assert ws.locate(entry) == "opening" and 2.4 < entry[2] < 2.6
