@@ -8,7 +8,8 @@ in it), sense deadlock (`deadlock`), take a discrete step of the strategy (`auto
 inputs changed or every `stutter_period` seconds otherwise, check the step against the environment's
 assumptions (`monitor`), and plan each robot's reference velocity toward the point that serves its
 target region (`waypoints`) with the local planner of Sect. 5 (`planner`), never leaving the regions
-it may be in (`navigable`).
+it may be in (`navigable`). Obstacles that do not cooperate get, beyond the velocity obstacles of
+Sect. 5, the room the robot needs to stop (`_stopping_distance`): they may stop or turn at any time.
 
 When the strategy has no answer to the observed inputs (a broken assumption without recovery), the
 controller reports the violation and carries on from a state of the strategy that matches the
@@ -28,7 +29,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..stdlib import RobotModel
-from . import navigable
+from . import geometry, navigable
 from .agents import Agent
 from .automaton import Automaton
 from .deadlock import DeadlockSensor, Detection, SensingSettings
@@ -208,7 +209,10 @@ class Controller:
         self.settings = replace(planner or pkg.planner, seed=seed)
         self.stutter_period = stutter_period
         self.robots = tuple(r.name for r in pkg.robots)
-        self.planners = {r.name: LocalPlanner(r.model, None, replace(self.settings, seed=seed * 7919 + i))
+        # the boundary's bounding box bounds every planning step; what lies inside it but outside the
+        # regions (and the static obstacles) comes from `navigable` step by step
+        bounds = geometry.halfspaces(geometry.bounding_box(self.workspace.boundary))
+        self.planners = {r.name: LocalPlanner(r.model, ((), bounds), replace(self.settings, seed=seed * 7919 + i))
                          for i, r in enumerate(pkg.robots)}
         clearance = max(p.dilated_radius for p in self.planners.values())
         self.waypoints = Waypoints(self.workspace, clearance)
@@ -379,7 +383,9 @@ class Controller:
             ext = planner.local_extent
             static = self.blocked.pieces(sorted(allowed), p - ext, p + ext)
             neighbours = [agents[n] for n in self.robots if n != r.name] + cooperative
-            cmd = planner.step(o.state, aim, neighbours, others, static=static)
+            room = _stopping_distance(planner, o.velocity)
+            obstacles = [replace(x, radius=x.radius + room) for x in others]
+            cmd = planner.step(o.state, aim, neighbours, obstacles, static=static)
             actions = tuple(name for name, on, _done in r.actions if out[on])
             commands[r.name] = RobotCommand(cmd.velocity, region, target, aim, actions, cmd.status, cmd.reason,
                                             cmd.timing.get("total_ms", 0.0))
@@ -387,13 +393,19 @@ class Controller:
 
     def _touched(self, p: np.ndarray, reach: float) -> set[str]:
         """Regions within `reach` of the robot's centre: never an obstacle while the robot overlaps them."""
-        from . import geometry
-
         out = set()
         for reg in self.workspace.regions:
             if geometry.boundary_distances(reg.shape, p)[0] > -reach:
                 out.add(reg.name)
         return out
+
+
+def _stopping_distance(planner: LocalPlanner, velocity: Sequence[float]) -> float:
+    """The distance the robot needs to stop from its speed (braking at its limit, one planning period
+    late). Obstacles that do not cooperate may stop or turn at any time, which the velocity obstacles'
+    constant-velocity assumption (Sect. 6) does not cover: the robot keeps this much more room to them."""
+    speed = float(np.linalg.norm(velocity))
+    return speed * speed / (2 * planner.model.max_acceleration) + speed * planner.settings.dt
 
 
 def _show(values: Mapping[str, Any]) -> str:

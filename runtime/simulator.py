@@ -5,9 +5,9 @@ commands, once per planning period. Dynamic obstacles move among the regions alo
 map's doorways (`waypoints`), of one of three kinds:
 
 - `constant`: straight legs at constant speed, ignoring everyone (the robots take full responsibility),
-  changing velocity at most at `OBSTACLE_ACCELERATION` (it slows down to turn at a route point), and
-  not coming closer than `COURTESY` to a robot (it waits, and after `GIVE_UP` seconds of waiting turns
-  to another route): it does not walk into a robot that has nowhere to go;
+  turning at each route point, and not coming closer than `COURTESY` to a robot (it stops, and after
+  `GIVE_UP` seconds of waiting turns to another route): it does not walk into a robot that has nowhere
+  to go;
 - `cooperative`: the same routes, but planned with the local planner like a robot (reciprocal avoidance,
   the paper's Sect. 7 setting);
 - `blocker`: scripted to walk to the narrowest passage of the map (the region with the smallest depth
@@ -50,7 +50,6 @@ from .planner import LocalPlanner
 KINDS = ("cooperative", "constant", "blocker")
 COURTESY = 1.0   # m: a constant-velocity obstacle does not come closer than this to a robot
 GIVE_UP = 10.0   # s: ... and after waiting this long for one, it turns to another route
-OBSTACLE_ACCELERATION = 0.2   # m/s²: constant-velocity obstacles change speed no faster than this
 
 
 @dataclass(frozen=True)
@@ -101,7 +100,8 @@ class _Obstacle:
         self.waited = 0.0
         self.held = False
         self.choke = choke if kind == "blocker" else None
-        self.planner = (LocalPlanner(model, None, replace(ctl.settings, seed=int(rng.integers(1 << 30))))
+        self.planner = (LocalPlanner(model, ((), ctl.planners[ctl.robots[0]].bounds),
+                                     replace(ctl.settings, seed=int(rng.integers(1 << 30))))
                         if kind == "cooperative" else None)
 
     @property
@@ -155,30 +155,27 @@ class _Obstacle:
             self._arrive(region)
 
     def _walk(self, goal: np.ndarray, region: str, dt: float, robots: Sequence[Agent]) -> None:
-        """Constant-velocity legs with bounded acceleration: it speeds up to its top speed, slows down
-        to reach each route point (where it may turn), and stops rather than close in on a robot."""
+        """Straight legs at constant speed, turning at each route point; it stops rather than close in
+        on a robot (the paper's guarantee assumes obstacles keep their velocity: they do, between
+        turns and stops)."""
         p = self.position
-        v = np.asarray(self.state.velocity, dtype=float)
         delta = goal - p
         dist = float(np.linalg.norm(delta))
-        a = OBSTACLE_ACCELERATION
-        speed = min(self.model.max_speed, math.sqrt(2 * a * dist))
-        want = delta / dist * speed if dist > 1e-9 else np.zeros(p.size)
-        if self._would_bump(p, want * dt, robots):
-            want = np.zeros(p.size)
+        step = self.model.max_speed * dt
+        if dist <= step:
+            self.state = replace(self.state, position=tuple(goal),
+                                 velocity=tuple(delta / dt if dist > 1e-9 else np.zeros(p.size)))
+            self._arrive(region)
+            return
+        v = delta / dist * self.model.max_speed
+        if self._would_bump(p, v * dt, robots):
+            self.state = replace(self.state, velocity=tuple(np.zeros(p.size)))
             self.waited += dt
             if self.waited >= GIVE_UP:          # a person who waits long enough goes elsewhere
                 self.route, self.waited = [], 0.0
-        else:
-            self.waited = 0.0
-        change = want - v
-        norm = float(np.linalg.norm(change))
-        if norm > a * dt:
-            change *= a * dt / norm
-        v = v + change
+            return
+        self.waited = 0.0
         self.state = replace(self.state, position=tuple(p + v * dt), velocity=tuple(v))
-        if dist < max(0.05, self.model.max_speed * dt) and self.route:
-            self._arrive(region)
 
     def _would_bump(self, p: np.ndarray, move: np.ndarray, robots: Sequence[Agent]) -> bool:
         """Whether the move would bring the obstacle closer to a robot that is within `COURTESY` of
@@ -243,10 +240,16 @@ def _separation(p: np.ndarray, q: np.ndarray, r1: float, r2: float, h1: float, h
     return max(horizontal, vertical)
 
 
+FOOTPRINT_SIDES = 32   # points around a robot's true disc (or cylinder) checked against the map
+
+
 def _footprint(p: np.ndarray, radius: float, half_height: float) -> np.ndarray:
+    """The centre and points on the boundary of the robot's true shape (the disc or cylinder itself,
+    not a polygon around it: between two points the disc bulges out by r (1 − cos(π/32)) < 0.5% r)."""
     from .iris import cylinder_points
 
-    return np.vstack([p, cylinder_points(p, radius, half_height)])
+    inscribed = radius * math.cos(math.pi / FOOTPRINT_SIDES)   # cylinder_points circumscribes
+    return np.vstack([p, cylinder_points(p, inscribed, half_height, FOOTPRINT_SIDES)])
 
 
 def _outside_free(ctl: Controller, points: np.ndarray) -> bool:
@@ -397,6 +400,8 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
                 if n not in static_contact:
                     static_collisions += 1
                     static_contact.add(n)
+                    contacts.append({"time": round(t, 3), "agents": [n, "static"],
+                                     "position": [round(float(x), 3) for x in p]})
             else:
                 static_contact.discard(n)
         if k == steps:
