@@ -4,7 +4,7 @@
     commands = ctl.step(observation)
 
 Each step: sense each robot's region (with hysteresis: a robot is in a new region once its centre is
-in it), sense deadlock (`deadlock`), take a discrete step of the strategy (`automaton`) when the
+`HYSTERESIS` inside it), sense deadlock (`deadlock`), take a discrete step of the strategy (`automaton`) when the
 inputs changed or every `stutter_period` seconds otherwise, check the step against the environment's
 assumptions (`monitor`), and plan each robot's reference velocity toward the point that serves its
 target region (`waypoints`) with the local planner of Sect. 5 (`planner`), never leaving the regions
@@ -42,6 +42,7 @@ from .workspace import Workspace
 FORMAT = "rmc-controller"
 VERSION = 1
 STUTTER_PERIOD = 0.2     # s between discrete steps while the inputs do not change
+HYSTERESIS = 0.05        # m a robot's centre must be inside a new region before it counts as there
 
 
 class ControllerError(Exception):
@@ -80,8 +81,9 @@ class Package:
     sensing: SensingSettings
 
     @classmethod
-    def load(cls, data: str | Path) -> Package:
-        data = Path(data)
+    def load(cls, path: str | Path) -> Package:
+        """Read a package given as its data directory, its import package or its project folder."""
+        data = data_directory(path)
         manifest = json.loads((data / "manifest.json").read_text(encoding="utf-8"))
         if manifest.get("format") != FORMAT or manifest.get("version") != VERSION:
             raise ControllerError(f"{data}: not an {FORMAT} version {VERSION} package")
@@ -104,6 +106,16 @@ class Package:
             if r.name == name:
                 return r
         raise KeyError(f"no robot `{name}` in this mission (robots: {', '.join(r.name for r in self.robots)})")
+
+
+def data_directory(path: str | Path) -> Path:
+    """The data directory of a package given as its data, its import package or its project folder."""
+    p = Path(path)
+    for candidate in (p, p / "data", p / p.name / "data"):
+        if (candidate / "manifest.json").is_file():
+            return candidate
+    raise ControllerError(f"`{p}` is not a controller package (no data/manifest.json); "
+                          "make one with `rmc compile MISSION.rml -o DIR`")
 
 
 # ------------------------------------------------------------------------------ observations
@@ -214,8 +226,8 @@ class Controller:
         bounds = geometry.halfspaces(geometry.bounding_box(self.workspace.boundary))
         self.planners = {r.name: LocalPlanner(r.model, ((), bounds), replace(self.settings, seed=seed * 7919 + i))
                          for i, r in enumerate(pkg.robots)}
-        clearance = max(p.dilated_radius for p in self.planners.values())
-        self.waypoints = Waypoints(self.workspace, clearance)
+        self.waypoints = _waypoints(self.workspace, max(p.dilated_radius for p in self.planners.values()),
+                                    max(p.dilated_half_height for p in self.planners.values()))
         self.blocked = navigable.Blocked(self.workspace)
         self.sensor = DeadlockSensor(
             {r.name: r.model.max_speed for r in pkg.robots}, {r.name: r.model.radius for r in pkg.robots},
@@ -245,14 +257,20 @@ class Controller:
         return {a.variables[k].name: a.variables[k].value(a.values[self.state, k]) for k in a.outputs}
 
     def _sense_region(self, robot: RobotSpec, position: Sequence[float]) -> str:
+        """The region a robot is in: where its centre is, once it is `HYSTERESIS` deep in it (or a
+        quarter of the region's depth, for thin regions), so that a robot on a boundary does not
+        flicker between two regions."""
         seen = self.workspace.locate(position)
         current = self.regions.get(robot.name)
-        if seen is None:
-            if current is None:
+        if current is None:
+            if seen is None:
                 raise ControllerError(f"robot {robot.name} at {tuple(round(float(x), 3) for x in position)} "
                                       f"is in no region of map `{self.workspace.name}`")
+            return seen
+        if seen is None or seen == current:
             return current
-        return seen
+        depth = float(geometry.boundary_distances(self.workspace.region(seen).shape, position)[0])
+        return seen if depth >= min(HYSTERESIS, 0.25 * self.waypoints.depth_of(seen)) else current
 
     def _inputs(self, obs: Observation, regions: Mapping[str, str], detection: Detection | None) -> dict[str, Any]:
         pkg = self.package
@@ -398,6 +416,17 @@ class Controller:
             if geometry.boundary_distances(reg.shape, p)[0] > -reach:
                 out.add(reg.name)
         return out
+
+
+_WAYPOINTS: dict[tuple[str, float, float], Waypoints] = {}
+
+
+def _waypoints(workspace: Workspace, clearance: float, half_height: float) -> Waypoints:
+    """Waypoints depend only on the map and the sizes: built once per process (a 3D map takes seconds)."""
+    key = (workspace.dumps(), clearance, half_height)
+    if key not in _WAYPOINTS:
+        _WAYPOINTS[key] = Waypoints(workspace, clearance, half_height)
+    return _WAYPOINTS[key]
 
 
 def _stopping_distance(planner: LocalPlanner, velocity: Sequence[float]) -> float:

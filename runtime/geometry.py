@@ -391,13 +391,26 @@ def contains_points(shape: Shape, points: Any, tol: float = DEFAULT_TOL) -> np.n
     T = shape.triangles
     if len(T) == 0:
         return np.zeros(len(P), dtype=bool)
-    return (_winding_numbers(P, T) > 0.5) | (_triangle_distances(P, T) <= tol)
+    lo, hi = T.reshape(-1, 3).min(axis=0) - tol, T.reshape(-1, 3).max(axis=0) + tol
+    box = np.all((P >= lo) & (P <= hi), axis=1)     # nothing outside the bounding box is in it
+    inside = np.zeros(len(P), dtype=bool)
+    if box.any():
+        inside[box] = _winding_numbers(P[box], T) > 0.5
+    near = box & ~inside
+    if tol > 0 and near.any():
+        inside[near] = _triangle_distances(P[near], T) <= tol
+    return inside
 
 
 def boundary_distances(shape: Shape, points: Any) -> np.ndarray:
     """Signed distance of each row of a (m, n) array to the shape's boundary: positive inside (the
     depth), negative outside (minus the distance to the shape). Exact for every shape kind."""
     P = np.asarray(points, dtype=float).reshape(-1, shape.dim)
+    if isinstance(shape, Box):
+        lo, hi = np.array(shape.lo), np.array(shape.hi)
+        inside = np.minimum(P - lo, hi - P).min(axis=1)
+        outside = np.linalg.norm(np.maximum(np.maximum(lo - P, P - hi), 0.0), axis=1)
+        return np.where(inside >= 0, inside, -outside)
     if shape.dim == 2:
         ring = _ring_of(shape)
         d = _segment_distances(P, ring, np.roll(ring, -1, axis=0)).min(axis=1)

@@ -86,7 +86,7 @@ class Result:
 # ------------------------------------------------------------------------------ obstacles
 
 class _Obstacle:
-    """A dynamic obstacle walking along routes through the map's doorways."""
+    """A dynamic obstacle walking from region to region along the map's routes (`waypoints`)."""
 
     def __init__(self, name: str, kind: str, model: md.RobotModel, region: str, position: np.ndarray,
                  ctl: Controller, rng: np.random.Generator, settings: SimulationSettings, choke: str | None):
@@ -95,7 +95,8 @@ class _Obstacle:
         self.state = md.State(tuple(position), tuple(np.zeros(position.size)), 0.0,
                               None if position.size == 2 else (0.0, 0.0, 0.0))
         self.ctl, self.rng, self.settings = ctl, rng, settings
-        self.route: list[tuple[np.ndarray, str]] = []
+        self.target = region                  # the region the current leg goes to
+        self.final: np.ndarray | None = None  # the point in it where the leg ends (None: plan a leg)
         self.hold_until: float | None = None
         self.waited = 0.0
         self.held = False
@@ -116,18 +117,21 @@ class _Obstacle:
                      self.name)
 
     def _plan_leg(self) -> None:
+        """The next leg: a neighbouring region (on the way to the passage, for a blocker that has not
+        stood there yet; else at random) and a point in it (the passage's anchor, or a random one)."""
         ws, wp = self.ctl.workspace, self.ctl.waypoints
         if self.choke is not None and not self.held:
             path = _region_path(ws, self.region, self.choke)
-            nxt = path[1] if len(path) > 1 else None
+            nxt = path[1] if len(path) > 1 else self.region
         else:
-            nxt = str(self.rng.choice(ws.neighbours(self.region))) if ws.neighbours(self.region) else None
-        if nxt is None:              # at the choke region (or a region without neighbours): its anchor
-            self.route.append((wp.anchors[self.region], self.region))
-            return
-        door = wp.doorways[(self.region, nxt)]
-        end = wp.anchors[nxt] if nxt == self.choke and not self.held else _sample(wp, nxt, self.rng)
-        self.route += [(door.exit, self.region), (door.entry, nxt), (end, nxt)]
+            nxt = str(self.rng.choice(ws.neighbours(self.region))) if ws.neighbours(self.region) else self.region
+        self.target = nxt
+        self.final = wp.anchors[nxt] if nxt == self.choke and not self.held else wp.sample(nxt, self.rng)
+
+    def _goal(self) -> np.ndarray:
+        if self.region != self.target:
+            return self.ctl.waypoints.aim(self.region, self.target, self.position)
+        return self.final
 
     def step(self, t: float, dt: float, robots: Sequence[Agent]) -> None:
         if self.hold_until is not None:
@@ -135,44 +139,45 @@ class _Obstacle:
                 self.state = replace(self.state, velocity=tuple(np.zeros(self.position.size)))
                 return
             self.hold_until, self.held = None, True
-        if not self.route:
-            if self.choke is not None and not self.held and self.region == self.choke:
-                self.hold_until = t + self.settings.blocker_hold
-                self.route.append((self.ctl.waypoints.anchors[self.region], self.region))
-            else:
-                self._plan_leg()
-        goal, region = self.route[0]
+            self.final = None
+        if self.final is None:
+            self._plan_leg()
+        goal = self._goal()
         p = self.position
         if self.planner is None:
-            self._walk(goal, region, dt, robots)
-            return
-        allowed = sorted({self.region, region})
-        ext = self.planner.local_extent
-        static = self.ctl.blocked.pieces(allowed, p - ext, p + ext)
-        cmd = self.planner.step(self.state, goal, robots, (), static=static)
-        self.state, _ = md.advance(self.model, self.state, cmd.velocity, dt)
-        if np.linalg.norm(self.position - goal) < max(0.1, self.model.radius):
-            self._arrive(region)
+            self._walk(goal, dt, robots)
+        else:
+            allowed = sorted({self.region, self.target})
+            ext = self.planner.local_extent
+            static = self.ctl.blocked.pieces(allowed, p - ext, p + ext)
+            cmd = self.planner.step(self.state, goal, robots, (), static=static)
+            self.state, _ = md.advance(self.model, self.state, cmd.velocity, dt)
+        seen = self.ctl.workspace.locate(self.position)
+        if seen is not None:
+            self.region = seen
+        close = max(0.1, self.model.max_speed * dt)
+        if self.region == self.target and np.linalg.norm(self.position - self.final) <= close:
+            if self.choke is not None and not self.held and self.region == self.choke:
+                self.hold_until = t + self.settings.blocker_hold     # stand in the passage
+            else:
+                self.final = None
 
-    def _walk(self, goal: np.ndarray, region: str, dt: float, robots: Sequence[Agent]) -> None:
-        """Straight legs at constant speed, turning at each route point; it stops rather than close in
-        on a robot (the paper's guarantee assumes obstacles keep their velocity: they do, between
-        turns and stops)."""
+    def _walk(self, goal: np.ndarray, dt: float, robots: Sequence[Agent]) -> None:
+        """Straight at constant speed toward the goal point; it stops rather than close in on a robot
+        (the paper's guarantee assumes obstacles keep their velocity: they do, between turns and
+        stops)."""
         p = self.position
         delta = goal - p
         dist = float(np.linalg.norm(delta))
-        step = self.model.max_speed * dt
-        if dist <= step:
-            self.state = replace(self.state, position=tuple(goal),
-                                 velocity=tuple(delta / dt if dist > 1e-9 else np.zeros(p.size)))
-            self._arrive(region)
+        if dist < 1e-9:
+            self.state = replace(self.state, velocity=tuple(np.zeros(p.size)))
             return
-        v = delta / dist * self.model.max_speed
+        v = delta / dist * min(self.model.max_speed, dist / dt)
         if self._would_bump(p, v * dt, robots):
             self.state = replace(self.state, velocity=tuple(np.zeros(p.size)))
             self.waited += dt
             if self.waited >= GIVE_UP:          # a person who waits long enough goes elsewhere
-                self.route, self.waited = [], 0.0
+                self.final, self.waited = None, 0.0
             return
         self.waited = 0.0
         self.state = replace(self.state, position=tuple(p + v * dt), velocity=tuple(v))
@@ -187,10 +192,6 @@ class _Obstacle:
             if after < COURTESY and after < now:
                 return True
         return False
-
-    def _arrive(self, region: str) -> None:
-        self.route.pop(0)
-        self.region = region
 
 
 def _region_path(ws, start: str, goal: str) -> list[str]:
@@ -213,18 +214,10 @@ def _region_path(ws, start: str, goal: str) -> list[str]:
     return path[::-1]
 
 
-def _sample(wp, region: str, rng: np.random.Generator, clearance: float | None = None) -> np.ndarray:
-    """A random sample point of a region at least `clearance` deep (or half its depth)."""
-    P, depth = wp._samples[region]
-    need = min(wp.clearance if clearance is None else clearance, 0.5 * float(depth.max()))
-    P = P[depth >= need]
-    return P[int(rng.integers(len(P)))].copy()
-
-
 def _choke_region(ctl: Controller) -> str:
     """The narrowest region with two or more neighbours (the map's passage), else the narrowest."""
     wp, ws = ctl.waypoints, ctl.workspace
-    depth = {r.name: float(wp._samples[r.name][1].max()) for r in ws.regions}
+    depth = {r.name: wp.depth_of(r.name) for r in ws.regions}
     passages = [r for r in depth if len(ws.neighbours(r)) >= 2] or list(depth)
     return min(passages, key=lambda r: (depth[r], ws.region_names.index(r)))
 
@@ -278,7 +271,7 @@ def _start_states(ctl: Controller, rng: np.random.Generator, settings: Simulatio
         p = ctl.waypoints.anchors[region].copy()
         if settings.random_start:
             for _ in range(50):
-                q = _sample(ctl.waypoints, region, rng)
+                q = ctl.waypoints.sample(region, rng)
                 if all(np.linalg.norm(q - o) > rad + r.model.radius + 0.3 for o, rad in taken):
                     p = q
                     break
@@ -311,7 +304,7 @@ def _obstacles(ctl: Controller, rng: np.random.Generator, settings: SimulationSe
     for k in range(settings.obstacles):
         for _ in range(100):
             region = regions[int(rng.integers(len(regions)))]
-            p = _sample(ctl.waypoints, region, rng, model.radius + 0.1)
+            p = ctl.waypoints.sample(region, rng)
             clear = all(np.linalg.norm(p - np.asarray(s.position)) > 2 * model.radius + 1.0 for s in robots.values())
             clear = clear and all(np.linalg.norm(p - o.position) > 3 * model.radius for o in out)
             if clear:
@@ -324,7 +317,7 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
              progress: Callable[[float], None] | None = None, **overrides: Any) -> Result:
     """Run a controller package in the simulator. `overrides` are fields of `SimulationSettings`."""
     settings = replace(settings or SimulationSettings(), **overrides)
-    pkg = package if isinstance(package, Package) else Package.load(_data_dir(package))
+    pkg = package if isinstance(package, Package) else Package.load(package)
     ctl = Controller(pkg, seed=seed)
     rng = np.random.default_rng(seed)
     dt = ctl.settings.dt
@@ -465,16 +458,6 @@ def _resolved(event: dict, regions: dict[str, list[str]], targets: dict[str, lis
             if seen[k] != stuck and seen[k] != seen[k - 1] and seen[k] == sent[k - 1]:
                 return True
     return False
-
-
-def _data_dir(path: str | Path) -> Path:
-    """The data directory of a package given as its data, its import package or its project folder."""
-    p = Path(path)
-    for candidate in (p, p / "data", p / p.name / "data"):
-        if (candidate / "manifest.json").is_file():
-            return candidate
-    raise ControllerError(f"`{p}` is not a controller package (no data/manifest.json); "
-                          "make one with `rmc compile MISSION.rml -o DIR`")
 
 
 # ------------------------------------------------------------------------------ figures

@@ -1,108 +1,268 @@
-"""Where a robot aims while the strategy holds it in a region or sends it to a neighbouring one.
+"""Where a robot steers while the strategy holds it in a region or sends it to a neighbouring one.
 
-The strategy speaks of regions; the local planner needs a point (DESIGN.md §9). Per region an
-*anchor*, its deepest sampled point (where a robot waits; depth is the distance to the region's
-boundary and to the static obstacles); per adjacent pair (α, β) a *doorway*: the
-*entry*, the point of β nearest to α among those at least `clearance` deep (or half of β's depth when
-β is thinner), and the *exit*, the point of α equally deep nearest to the entry. A robot in α sent to β
-aims at the entry once the straight line to it stays in α ∪ β, else at the exit first, so it crosses
-into β through the shared boundary and never through a third region.
+The strategy speaks of regions; the local planner needs a point (DESIGN.md §9). The map is sampled on
+one grid over the boundary's bounding box, fine enough that every region holds at least
+`LAYERS` grid layers across along each axis. A grid point *fits* when the robot's dilated shape (a disc
+of radius `clearance`, or in 3D a cylinder of that radius and half-height `half_height`) centred there
+lies in the union of the regions and outside the static obstacles, checked on the shape's outline; a
+thin region (a floor opening) fits a robot whose body reaches into the regions beside it.
 
-Points are chosen among a deterministic grid of `SAMPLES` points per axis of each region's bounding box
-(ties broken by the distance to the region's anchor, then by grid order), so they depend only on the
-map and the clearance.
+- The *anchor* of a region: its fitting point deepest inside it (where a robot waits).
+- The *entry* of a pair (α, β) of adjacent regions: the fitting point of β, at least one grid step
+  inside it, nearest to α.
+- The *route* of (α, β): shortest paths over the fitting points whose centre lies in α ∪ β (grid
+  neighbours, diagonals included) to β's entry, or for α = β, within α to its anchor.
+
+Routes keep a diagonal grid step away from third regions where they can, and the entry is the
+candidate with the most room to them. `aim` follows the route from the grid point nearest the robot
+up to `LOOKAHEAD` metres ahead, to the farthest point whose straight line from the robot stays in
+α ∪ β, so a robot in α sent to β goes round corners and through doorways and enters β through their
+shared boundary, never through a third region. Everything depends only on the map and the sizes:
+deterministic.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
 from . import geometry
 from .workspace import Workspace
 
-SAMPLES = 17          # grid points per axis of a region's bounding box
-LINE_SAMPLES = 24     # points checked along a straight line of sight
+LAYERS = 3            # grid layers across every region, along each axis, at least
+MAX_POINTS = 60_000   # grid points at most (the spacing grows to keep to it)
+OUTLINE_SIDES = 12    # sides of the polygon around a robot's dilated disc checked for a fit
+LOOKAHEAD = 0.8       # m along the route to the point the robot steers to, at most
+SIGHT_SAMPLES = 6     # points checked on the straight line to it (it must stay in the route's regions)
 
 
 @dataclass(frozen=True)
-class Doorway:
-    exit: np.ndarray    # in the region left
-    entry: np.ndarray   # in the region entered
+class Route:
+    """Shortest paths to a goal point over grid points: `next[i]` the following point (−1 at the
+    goal or off the route), `cost[i]` the length left (inf off the route)."""
+
+    goal: np.ndarray
+    nodes: np.ndarray      # indices of the grid points on the route's graph
+    next: np.ndarray
+    cost: np.ndarray
 
 
-def _grid(shape: geometry.Shape) -> np.ndarray:
-    box = geometry.bounding_box(shape)
-    lo, hi = np.array(box.lo), np.array(box.hi)
-    axes = [np.linspace(a, b, SAMPLES + 2)[1:-1] for a, b in zip(lo, hi)]
-    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(lo))
-
-
-def _closest(points: np.ndarray, score: np.ndarray, tiebreak: np.ndarray, resolution: float) -> np.ndarray:
-    """The point of least score (scores within `resolution` tie), ties to the least `tiebreak`."""
-    order = np.lexsort((tiebreak, np.round(score / resolution)))
-    return points[order[0]]
+def _closest(points: np.ndarray, score: np.ndarray, tiebreak: np.ndarray, resolution: float) -> int:
+    """The index of the least score (scores within `resolution` tie), ties to the least `tiebreak`."""
+    return int(np.lexsort((tiebreak, np.round(score / resolution)))[0])
 
 
 class Waypoints:
-    """Anchors and doorways of a workspace for robots that need `clearance` (dilated radius) around
-    them."""
+    """Anchors, entries and routes of a workspace for robots of a given dilated size."""
 
-    def __init__(self, workspace: Workspace, clearance: float):
+    def __init__(self, workspace: Workspace, clearance: float, half_height: float = 0.0):
         self.workspace = workspace
         self.clearance = float(clearance)
-        self._samples: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.half_height = float(half_height)
+        self._grid()
+        names = workspace.region_names
         self.anchors: dict[str, np.ndarray] = {}
-        for r in workspace.regions:
-            P = _grid(r.shape)
-            depth = geometry.boundary_distances(r.shape, P)
-            for o in workspace.obstacles:       # depth in free space: static obstacles count as walls
-                depth = np.minimum(depth, -geometry.boundary_distances(o.shape, P))
-            inside = depth > 0
-            if not inside.any():
-                raise ValueError(f"region `{r.name}` is too thin to hold a sample point")
-            P, depth = P[inside], depth[inside]
+        for k, r in enumerate(workspace.regions):
+            idx = self._in_region(k)
             centre = np.mean(geometry.vertices(geometry.bounding_box(r.shape)), axis=0)
-            self.anchors[r.name] = _closest(P, -depth, np.linalg.norm(P - centre, axis=1), self._step(r.shape))
-            self._samples[r.name] = (P, depth)
-        self.doorways: dict[tuple[str, str], Doorway] = {}
+            P = self.points[idx]
+            best = _closest(P, -self.depth[idx], np.linalg.norm(P - centre, axis=1), self.step / 4)
+            self.anchors[r.name] = P[best]
+        self.entries: dict[tuple[str, str], np.ndarray] = {}
+        self.routes: dict[tuple[str, str], Route] = {}
         for a, neighbours in workspace.adjacency:
+            ka = names.index(a)
+            self.routes[(a, a)] = self._route((ka,), self.anchors[a])
             for b in neighbours:
-                entry = self._deep_point(b, lambda P: -geometry.boundary_distances(workspace.region(a).shape, P))
-                exit_ = self._deep_point(a, lambda P: np.linalg.norm(P - entry, axis=1))
-                self.doorways[(a, b)] = Doorway(exit_, entry)
+                kb = names.index(b)
+                idx = self._in_region(kb, inside=True)
+                idx = idx[self._clear_of_others(idx, (ka, kb))] if self._clear_of_others(idx, (ka, kb)).any() else idx
+                P = self.points[idx]
+                away = -self.signed[ka, idx]
+                best = _closest(P, away, -self._room(idx, (ka, kb)), self.step / 4)
+                self.entries[(a, b)] = P[best]
+                self.routes[(a, b)] = self._route((ka, kb), P[best])
 
-    def _step(self, shape: geometry.Shape) -> float:
-        """Scores closer than this tie (a quarter of the sampling step)."""
-        return geometry.extent(shape) / (4 * SAMPLES)
+    # ------------------------------------------------------------------------------ the grid
 
-    def _deep_point(self, region: str, distance) -> np.ndarray:
-        P, depth = self._samples[region]
-        need = min(self.clearance, 0.5 * float(depth.max()))
-        P = P[depth >= need]
-        return _closest(P, distance(P), np.linalg.norm(P - self.anchors[region], axis=1),
-                        self._step(self.workspace.region(region).shape))
+    def _grid(self) -> None:
+        ws = self.workspace
+        box = geometry.bounding_box(ws.boundary)
+        lo, hi = np.array(box.lo, dtype=float), np.array(box.hi, dtype=float)
+        n = lo.size
+        thinnest = np.min([np.subtract(geometry.bounding_box(r.shape).hi, geometry.bounding_box(r.shape).lo)
+                           for r in ws.regions], axis=0)
+        spacing = np.minimum(thinnest / LAYERS, self.clearance / 2)
+        counts = np.maximum(2, np.ceil((hi - lo) / spacing).astype(int))
+        while np.prod(counts) > MAX_POINTS:
+            counts = np.maximum(2, (counts * 0.9).astype(int))
+        spacing = (hi - lo) / counts
+        axes = [lo[i] + spacing[i] * (np.arange(counts[i]) + 0.5) for i in range(n)]
+        self.shape = tuple(int(c) for c in counts)
+        self.spacing = spacing
+        self.lo = lo
+        self.step = float(spacing.min())
+        self.points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
+        tol = ws.tolerance
+        region = np.full(len(self.points), -1)
+        depth = np.full(len(self.points), -np.inf)
+        self.signed = np.empty((len(ws.regions), len(self.points)))   # signed distance to each region
+        for k, r in enumerate(ws.regions):
+            d = geometry.boundary_distances(r.shape, self.points)
+            self.signed[k] = d
+            hit = (region < 0) & (d >= -tol)
+            region[hit] = k
+            depth[hit] = d[hit]
+        self.region = region
+        self.depth = depth
+        self.fits = (region >= 0) & self._fits(self.points)
 
-    def within(self, regions: Iterable[str], a: Any, b: Any) -> bool:
-        """Whether the straight line from a to b stays in the union of `regions` (sampled)."""
-        shapes = [self.workspace.region(r).shape for r in regions]
-        t = np.linspace(0.0, 1.0, LINE_SAMPLES)[:, None]
-        P = np.asarray(a, dtype=float) * (1 - t) + np.asarray(b, dtype=float) * t
-        tol = self.workspace.tolerance
-        inside = np.zeros(len(P), dtype=bool)
-        for s in shapes:
-            inside |= geometry.contains_points(s, P, tol)
-        return bool(inside.all())
+    def _outline(self) -> np.ndarray:
+        """Offsets of the points checked around a grid point: the centre and the polygon circumscribing
+        the disc (3D: at the bottom, middle and top of the cylinder)."""
+        from .iris import cylinder_points
+
+        n = self.workspace.dimension
+        ring = cylinder_points(np.zeros(n), self.clearance, self.half_height, OUTLINE_SIDES)
+        if n == 3:     # the middle ring too: a slab thinner than the body must not slip between rings
+            ring = np.vstack([ring, cylinder_points(np.zeros(n), self.clearance, 0.0, OUTLINE_SIDES)[:OUTLINE_SIDES]])
+        return np.vstack([np.zeros(n), ring])
+
+    def _fits(self, P: np.ndarray) -> np.ndarray:
+        ws = self.workspace
+        offsets = self._outline()
+        Q = (P[:, None, :] + offsets[None, :, :]).reshape(-1, P.shape[1])
+        tol = ws.tolerance
+        free = np.zeros(len(Q), dtype=bool)
+        for r in ws.regions:
+            box = geometry.bounding_box(r.shape)
+            near = ~free & np.all((Q >= np.array(box.lo) - tol) & (Q <= np.array(box.hi) + tol), axis=1)
+            if near.any():
+                free[near] = geometry.contains_points(r.shape, Q[near], tol)
+        for o in ws.obstacles:
+            hit = np.flatnonzero(free)
+            if len(hit):
+                free[hit] = ~geometry.contains_points(o.shape, Q[hit], 0.0)
+        return free.reshape(len(P), len(offsets)).all(axis=1)
+
+    def _in_region(self, k: int, inside: bool = False) -> np.ndarray:
+        """Grid points of region k where a robot fits (all of its points when none fits); with `inside`,
+        at least a grid step deep when there are such, so that a robot there is sensed in it."""
+        idx = np.flatnonzero(self.region == k)
+        if len(idx) == 0:
+            raise ValueError(f"region `{self.workspace.regions[k].name}` holds no grid point")
+        fit = idx[self.fits[idx]]
+        idx = fit if len(fit) else idx
+        if inside:
+            deep = idx[self.depth[idx] >= min(self.step, 0.5 * float(self.depth[idx].max()))]
+            idx = deep if len(deep) else idx
+        return idx
+
+    def _room(self, idx: np.ndarray, regions: tuple[int, ...]) -> np.ndarray:
+        """Distance from grid points to the nearest region other than `regions` (inf when none)."""
+        others = [k for k in range(len(self.workspace.regions)) if k not in regions]
+        if not others:
+            return np.full(len(idx), np.inf)
+        return np.min(-self.signed[np.ix_(others, idx)], axis=0)
+
+    def _clear_of_others(self, idx: np.ndarray, regions: tuple[int, ...]) -> np.ndarray:
+        """Grid points more than a diagonal grid step from every other region: a robot's centre on
+        the way between them does not touch a third region."""
+        return self._room(idx, regions) > float(np.linalg.norm(self.spacing))
+
+    # ------------------------------------------------------------------------------ routes
+
+    def _route(self, regions: tuple[int, ...], goal: np.ndarray) -> Route:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import dijkstra
+
+        member = np.isin(self.region, regions) & self.fits
+        clear = member.copy()
+        clear[member] = self._clear_of_others(np.flatnonzero(member), regions)
+        if clear.any():
+            member = clear
+        nodes = np.flatnonzero(member)
+        local = np.full(len(self.points), -1)
+        local[nodes] = np.arange(len(nodes))
+        grid = np.arange(len(self.points)).reshape(self.shape)
+        rows, cols, lengths = [], [], []
+        n = len(self.shape)
+        for off in itertools.product((-1, 0, 1), repeat=n):
+            if off <= (0,) * n:          # each undirected edge once: offsets after zero in order
+                continue
+            src = grid[tuple(slice(max(0, -o), s - max(0, o)) for o, s in zip(off, self.shape))]
+            dst = grid[tuple(slice(max(0, o), s - max(0, -o)) for o, s in zip(off, self.shape))]
+            src, dst = src.ravel(), dst.ravel()
+            ok = member[src] & member[dst]
+            rows.append(local[src[ok]])
+            cols.append(local[dst[ok]])
+            lengths.append(np.full(int(ok.sum()), float(np.linalg.norm(np.array(off) * self.spacing))))
+        if len(nodes) == 0:
+            return Route(goal, nodes, np.zeros(0, dtype=int), np.zeros(0))
+        r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(lengths)
+        graph = coo_matrix((np.concatenate([w, w]), (np.concatenate([r, c]), np.concatenate([c, r]))),
+                           shape=(len(nodes), len(nodes))).tocsr()
+        start = int(np.argmin(np.linalg.norm(self.points[nodes] - goal, axis=1)))
+        cost, pred = dijkstra(graph, indices=start, return_predecessors=True)
+        return Route(goal, nodes, np.where(pred >= 0, pred, -1), cost)
 
     def aim(self, region: str, target: str, position: Any) -> np.ndarray:
-        """The point a robot in `region` heading for `target` steers to now."""
-        if target == region:
-            return self.anchors[region]
-        door = self.doorways.get((region, target))
-        if door is None:
+        """The point a robot in `region` heading for `target` (itself when staying) steers to now."""
+        route = self.routes.get((region, target))
+        p = np.asarray(position, dtype=float)
+        if route is None:
             return self.anchors[target]        # not adjacent: the strategy never asks for this
-        if self.within((region, target), position, door.entry):
-            return door.entry
-        return door.exit
+        reach = np.isfinite(route.cost)
+        if not reach.any():
+            return route.goal
+        candidates = np.flatnonzero(reach)
+        i = int(candidates[np.argmin(np.linalg.norm(self.points[route.nodes[candidates]] - p, axis=1))])
+        ahead = [i]
+        travelled = 0.0
+        while route.next[ahead[-1]] >= 0 and travelled < LOOKAHEAD:
+            j = int(route.next[ahead[-1]])
+            travelled += float(np.linalg.norm(self.points[route.nodes[j]] - self.points[route.nodes[ahead[-1]]]))
+            ahead.append(j)
+        points = [route.goal if route.next[k] < 0 else self.points[route.nodes[k]] for k in ahead]
+        # the farthest of them seen from p along a straight line through the route's regions only
+        allowed = {region, target}
+        t = np.linspace(0.0, 1.0, SIGHT_SAMPLES)[1:, None]
+        Q = np.vstack([p * (1 - t) + q * t for q in points])
+        located = self._locate(Q).reshape(len(points), -1)
+        names = self.workspace.region_names
+        ok = np.array([all(k >= 0 and names[k] in allowed for k in row) for row in located])
+        best = int(np.flatnonzero(ok)[-1]) if ok.any() else 0
+        return points[best]
+
+    def _locate(self, Q: np.ndarray) -> np.ndarray:
+        """The region index of each point (first in map order), −1 for none."""
+        out = np.full(len(Q), -1)
+        tol = self.workspace.tolerance
+        for k, r in enumerate(self.workspace.regions):
+            free = out < 0
+            if free.any():
+                hit = geometry.contains_points(r.shape, Q[free], tol)
+                out[np.flatnonzero(free)[hit]] = k
+        return out
+
+    # ------------------------------------------------------------------------------ queries
+
+    def depth_of(self, region: str) -> float:
+        """The greatest depth of a grid point inside the region."""
+        k = self.workspace.region_names.index(region)
+        return float(self.depth[self.region == k].max())
+
+    def sample(self, region: str, rng: np.random.Generator) -> np.ndarray:
+        """A random grid point of the region where a robot fits, a grid step deep."""
+        idx = self._in_region(self.workspace.region_names.index(region), inside=True)
+        return self.points[int(idx[int(rng.integers(len(idx)))])].copy()
+
+    def fitting(self, point: Any) -> bool:
+        """Whether a robot fits at the grid point nearest `point`."""
+        i = np.clip(np.floor((np.asarray(point, dtype=float) - self.lo) / self.spacing).astype(int), 0,
+                    np.array(self.shape) - 1)
+        return bool(self.fits[np.ravel_multi_index(tuple(i), self.shape)])
+

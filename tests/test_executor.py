@@ -167,33 +167,48 @@ def test_deadlock_without_an_input_is_still_sensed():
 
 # ---------------------------------------------------------------------------- waypoints
 
+def _follow(wp, region, target, start, steps=400):
+    """Positions visited by a point that moves to `aim` 0.2 m at a time."""
+    p = np.asarray(start, dtype=float)
+    seen = []
+    for _ in range(steps):
+        goal = wp.aim(region, target, p)
+        seen.append(wp.workspace.locate(p))
+        d = goal - p
+        if np.linalg.norm(d) < 1e-9:
+            break
+        p = p + d / max(1.0, np.linalg.norm(d) / 0.2)
+    return p, seen
+
+
 @pytest.mark.parametrize("rmap", sorted(EXAMPLES.glob("*/*.rmap")), ids=lambda p: p.stem)
-def test_waypoints_lie_where_they_should(rmap):
+def test_routes_lead_through_the_shared_boundary(rmap):
     ws = load_workspace(rmap)
-    wp = Waypoints(ws, 0.35)
+    wp = Waypoints(ws, 0.4, 0.25 if ws.dimension == 3 else 0.0)
     for r in ws.regions:
-        assert geometry.boundary_distances(r.shape, wp.anchors[r.name])[0] > 0
-    for (a, b), door in wp.doorways.items():
-        assert ws.locate(door.entry) == b, (a, b)
-        assert ws.locate(door.exit) == a, (a, b)
-        # from the exit the way into the target is a straight line through α ∪ β
-        assert wp.within((a, b), door.exit, door.entry), (a, b)
-        assert np.array_equal(wp.aim(a, b, door.exit), door.entry)
-    assert Waypoints(ws, 0.35).anchors.keys() == wp.anchors.keys()
+        assert ws.locate(wp.anchors[r.name]) == r.name
+    for (a, b), entry in wp.entries.items():
+        assert ws.locate(entry) == b, (a, b)
+        # from a's anchor, following the route reaches b's entry through a and b only
+        end, seen = _follow(wp, a, b, wp.anchors[a])
+        assert np.allclose(end, entry), (a, b)
+        assert set(seen) <= {a, b}, (a, b, set(seen))
+    again = Waypoints(ws, 0.4, 0.25 if ws.dimension == 3 else 0.0)
+    assert all(np.array_equal(again.anchors[k], v) for k, v in wp.anchors.items())
 
 
-def test_aim_goes_through_the_doorway_first():
+def test_route_goes_round_the_corner():
     ws = load_workspace(EXAMPLES / "garbage_collection" / "house.rmap")
     wp = Waypoints(ws, 0.3)
-    door = wp.doorways[("hall", "living_room")]
     # from the bottom of the hall the straight line to the living room would cross the kitchen
-    assert np.array_equal(wp.aim("hall", "living_room", (5.8, 0.3)), door.exit)
-    assert np.array_equal(wp.aim("hall", "living_room", door.exit), door.entry)
-    assert np.array_equal(wp.aim("hall", "hall", (5.8, 0.3)), wp.anchors["hall"])
+    end, seen = _follow(wp, "hall", "living_room", (5.6, 0.4))
+    assert set(seen) <= {"hall", "living_room"} and ws.locate(end) == "living_room"
+    assert np.array_equal(wp.aim("hall", "hall", wp.anchors["hall"]), wp.anchors["hall"])
 
 
-def test_thin_regions_get_waypoints_inside():
+def test_quadrotors_climb_the_stairs_and_the_opening():
     ws = load_workspace(EXAMPLES / "quadrotors" / "twofloor.rmap")
-    wp = Waypoints(ws, 0.4)
-    entry = wp.doorways[("ground_floor", "opening")].entry
-    assert ws.locate(entry) == "opening" and 2.4 < entry[2] < 2.6
+    wp = Waypoints(ws, 0.4, 0.25)
+    assert 2.4 <= wp.entries[("ground_floor", "opening")][2] <= 2.6
+    end, seen = _follow(wp, "stairs", "upper_floor", wp.entries[("ground_floor", "stairs")])
+    assert ws.locate(end) == "upper_floor" and set(seen) <= {"stairs", "upper_floor"}
