@@ -133,7 +133,8 @@ def velocity_obstacle_constraints(position: Any, velocity: Any, radius: float, h
 
     `radius` and `half_height` are the robot's dilated sizes r + ε and h + ε; each agent is dilated
     by its own ε. Agents whose dilated cylinders already overlap (no exact half-plane exists) get the
-    constraint "do not approach": nᵀ(u − v_j) ≥ 0 along the line of centres, shared by responsibility.
+    constraint "move apart": nᵀ(u − v_j) ≥ penetration / τ along the line of centres (in 3D the axis,
+    horizontal or vertical, of the smaller penetration), shared by responsibility.
     """
     p = np.asarray(position, dtype=float)
     v = np.asarray(velocity, dtype=float)
@@ -150,21 +151,25 @@ def velocity_obstacle_constraints(position: Any, velocity: Any, radius: float, h
     best, g = _best_directions(c, w0, R, H, tau)
     over = ~np.isfinite(g)
     if over.any():
-        # overlapping already: separate along the line of centres (horizontal first in 3D)
+        # overlapping already: separate along the line of centres (horizontal first in 3D), at a rate
+        # that undoes the penetration of the dilated shapes within τ
         cc = -c[over]
         if n == 3:
             horiz = np.linalg.norm(cc[:, :2], axis=1)
             pen_h = R[over] - horiz
             pen_v = H[over] - np.abs(cc[:, 2])
             vert = pen_v < pen_h
+            pen = np.where(vert, pen_v, pen_h)
             cc = np.where(vert[:, None], np.column_stack([np.zeros((len(cc), 2)), np.sign(cc[:, 2]) + (cc[:, 2] == 0)]),
                           np.column_stack([cc[:, :2], np.zeros(len(cc))]))
+        else:
+            pen = R[over] - np.linalg.norm(cc, axis=1)
         nrm = np.linalg.norm(cc, axis=1)
         fallback = np.zeros_like(cc)
         fallback[..., 0] = 1.0
         cc = np.where(nrm[:, None] > 1e-12, cc / np.maximum(nrm, 1e-300)[:, None], fallback)
         best[over] = cc
-        g[over] = np.einsum("an,an->a", cc, w0[over])
+        g[over] = np.einsum("an,an->a", cc, w0[over]) - np.maximum(pen, 0.0) / tau
     # nᵀ(u − v) ≥ −λ g   ⇔   −nᵀ u ≤ −nᵀ v + λ g
     G = -best
     h = -(best @ v) + lam * g

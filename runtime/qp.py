@@ -92,7 +92,10 @@ def project(c, G, h, *, tol: float = 1e-10, max_iterations: int | None = None) -
                 return QPResult(x, INFEASIBLE, tuple(active), tuple(lam), it)
             if active:
                 N = Gn[active]                              # (q, n)
-                r = np.linalg.solve(N @ N.T, N @ g)         # multiplier direction
+                # multiplier direction; the tiny ridge keeps nearly parallel active rows from
+                # blowing r up (they are then all but dependent, and z below comes out ~0)
+                NN = N @ N.T
+                r = np.linalg.solve(NN + 1e-12 * np.eye(len(active)), N @ g)
                 z = g - N.T @ r                             # primal direction (null space of N)
             else:
                 r = np.zeros(0)

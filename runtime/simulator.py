@@ -26,7 +26,8 @@ sum of the true radii in 2D, overlapping cylinders in 3D — counted once per co
 controller), `deadlocks_resolved` (those after which a robot of the event entered the region the
 strategy sent it to, other than the one it was stuck in, within `resolve_window` seconds),
 `deadlocks_answered` (the strategy reacted), `assumption_violations`,
-`goals_reached` (system goals met, counted by the strategy's goal index), `steps`, `planner_ms_median`.
+`goals_reached` (system goals met, counted by the strategy's goal index), `distance_travelled` (by all
+robots, m), `steps`, `braking_steps`, `planner_ms_median`.
 """
 
 from __future__ import annotations
@@ -156,7 +157,7 @@ class _Obstacle:
         if seen is not None:
             self.region = seen
         close = max(0.1, self.model.max_speed * dt)
-        if self.region == self.target and np.linalg.norm(self.position - self.final) <= close:
+        if self.final is not None and self.region == self.target and np.linalg.norm(self.position - self.final) <= close:
             if self.choke is not None and not self.held and self.region == self.choke:
                 self.hold_until = t + self.settings.blocker_hold     # stand in the passage
             else:
@@ -345,6 +346,7 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
     goals = 0
     last_goal = None
     braking = 0
+    travelled = 0.0
     t = 0.0
     for k in range(steps + 1):
         t = k * dt
@@ -413,7 +415,9 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
             c = cmd[n]
             planner_ms.append(c.planner_ms)
             braking += c.status != "ok"
+            before = np.asarray(states[n].position, dtype=float)
             states[n], _ = md.advance(models[n], states[n], c.velocity, dt)
+            travelled += float(np.linalg.norm(np.asarray(states[n].position) - before))
         robot_agents = [ctl._agent(n, obs.robots[n]) for n in names]
         for o in obstacles:
             o.step(t, dt, robot_agents)
@@ -437,6 +441,7 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
         "deadlocks_answered": sum(e["answered"] for e in events),
         "assumption_violations": len(ctl.violations),
         "goals_reached": goals,
+        "distance_travelled": round(travelled, 3),
         "steps": steps,
         "braking_steps": braking,
         "planner_ms_median": round(float(np.median(planner_ms)), 3) if planner_ms else 0.0,
@@ -615,8 +620,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--animate", metavar="OUT", help="write an animation to OUT.gif (or .mp4 with ffmpeg)")
 
 
-def run(package: Package | str | Path, args: argparse.Namespace, *, out=sys.stdout) -> int:
-    """Simulate with parsed options, print the summary (or JSON), write figures; the exit code."""
+def run(package: Package | str | Path, args: argparse.Namespace, *, out=None) -> int:
+    """Simulate with parsed options, print the summary (or JSON) to `out` (standard output), write
+    figures; the exit code."""
+    out = out or sys.stdout
     if args.obstacles < 0 or args.duration <= 0:
         raise ControllerError("--obstacles takes a count of obstacles and --duration a positive time")
     for option, target in (("--plot", args.plot), ("--animate", args.animate)):
@@ -650,8 +657,9 @@ def run(package: Package | str | Path, args: argparse.Namespace, *, out=sys.stdo
     return 0
 
 
-def render(result: Result, out=sys.stdout) -> None:
-    """A one-screen summary of a run (rich)."""
+def render(result: Result, out=None) -> None:
+    """A one-screen summary of a run (rich), to `out` (standard output)."""
+    out = out or sys.stdout
     from rich.console import Console
     from rich.table import Table
 

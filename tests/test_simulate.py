@@ -1,0 +1,116 @@
+"""End to end: every example compiled, imported and simulated; safety and deadlock resolution in runs.
+
+Hard thresholds (issue acceptance): no collision with the true radii, and no robot leaving the regions,
+over 20 seeds per example with dynamic obstacles that cooperate or keep a constant velocity (slower
+than the robots); with deadlock resolution, more deadlocks resolved than without on the same seeds.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import pytest
+
+from rmc.compiler.cli import main
+from rmc.runtime.simulator import simulate
+from conftest import EXAMPLES
+
+MISSIONS = {p.stem: p for p in sorted(EXAMPLES.glob("*/*.rml"))}
+SEEDS = 20
+# simulated seconds and dynamic obstacles per example (the humanoids walk at 0.1 m/s)
+RUNS = {"example1": (40.0, 1), "garbage_collection": (40.0, 2), "quadrotors": (30.0, 1), "ring5": (40.0, 1)}
+
+
+@pytest.fixture(scope="session")
+def packages(tmp_path_factory):
+    out = tmp_path_factory.mktemp("packages")
+    built = {}
+    for name, mission in MISSIONS.items():
+        with contextlib.redirect_stdout(io.StringIO()):
+            assert main(["compile", str(mission), "-o", str(out), "--json"]) == 0, name
+        built[name] = out / f"{name}_controller"
+    return built
+
+
+def _metrics(job):
+    package, seed, options = job
+    r = simulate(package, seed=seed, **options)
+    return r.metrics, r.contacts
+
+
+def _runs(package: Path, options: dict, seeds) -> list:
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        return list(pool.map(_metrics, [(str(package), s, options) for s in seeds]))
+
+
+@pytest.mark.parametrize("name", sorted(RUNS))
+def test_no_collision_over_twenty_seeds(packages, name):
+    duration, obstacles = RUNS[name]
+    runs = []
+    for kind, seeds in (("cooperative", range(0, SEEDS // 2)), ("constant", range(SEEDS // 2, SEEDS))):
+        runs += _runs(packages[name], {"duration": duration, "obstacles": obstacles, "kind": kind}, seeds)
+    assert len(runs) == SEEDS
+    for metrics, contacts in runs:
+        assert metrics["collisions"] == 0, (metrics["seed"], contacts)
+        assert metrics["static_collisions"] == 0, (metrics["seed"], contacts)
+        assert metrics["min_clearance"] >= 0
+    # the robots went about their task meanwhile: the runs are not safe by standing still
+    assert all(m["distance_travelled"] > 1.0 for m, _ in runs), [m["distance_travelled"] for m, _ in runs]
+    if name != "garbage_collection":        # the humanoids need minutes to reach a goal
+        assert sum(m["goals_reached"] for m, _ in runs) >= SEEDS
+
+
+def test_deadlock_resolution_resolves_more_than_none(packages, tmp_path):
+    # ring5: a blocker stands in the narrow region D; with resolution the strategy sends the robot the
+    # other way round the ring, without it the robot waits for the blocker to leave
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["compile", str(MISSIONS["ring5"]), "-o", str(tmp_path), "--no-deadlock-resolution",
+                     "--json"]) == 0
+    options = {"duration": 90.0, "obstacles": 1, "kind": "blocker"}
+    seeds = range(6)
+    with_resolution = _runs(packages["ring5"], options, seeds)
+    without = _runs(tmp_path / "ring5_controller", options, seeds)
+    resolved = sum(m["deadlocks_resolved"] for m, _ in with_resolution)
+    resolved_without = sum(m["deadlocks_resolved"] for m, _ in without)
+    assert resolved > resolved_without, (resolved, resolved_without)
+    assert sum(m["deadlocks_answered"] for m, _ in without) == 0        # nothing to answer them with
+    assert all(m["collisions"] == 0 for m, _ in with_resolution + without)
+
+
+def test_rmc_simulate_json_and_plot(packages, tmp_path, capsys):
+    plot = tmp_path / "run.png"
+    code = main(["simulate", str(packages["example1"]), "--duration", "5", "--seed", "3", "--json",
+                 "--plot", str(plot)])
+    out = capsys.readouterr().out
+    assert code == 0
+    metrics = json.loads(out)
+    assert {"collisions", "min_clearance", "deadlocks", "deadlocks_resolved", "assumption_violations",
+            "goals_reached", "steps", "planner_ms_median"} <= set(metrics)
+    assert metrics["steps"] == 50 and metrics["seed"] == 3
+    assert plot.stat().st_size > 10_000
+
+
+def test_runs_are_deterministic(packages):
+    a = simulate(packages["example1"], seed=5, duration=10.0, obstacles=1)
+    b = simulate(packages["example1"], seed=5, duration=10.0, obstacles=1)
+    strip = lambda m: {k: v for k, v in m.items() if k != "planner_ms_median"}  # noqa: E731
+    assert strip(a.metrics) == strip(b.metrics)
+    assert all((a.robots[r] == b.robots[r]).all() for r in a.robots)
+
+
+def test_rmc_simulate_compiles_a_mission_first(capsys):
+    code = main(["simulate", str(MISSIONS["example1"]), "--duration", "3", "--json"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert json.loads(captured.out)["steps"] == 30
+
+
+def test_rmc_simulate_rejects_what_is_not_a_package(tmp_path, capsys):
+    assert main(["simulate", str(tmp_path)]) == 1
+    assert "is not a controller package" in capsys.readouterr().err
+    assert main(["simulate", str(EXAMPLES / "example1" / "example1.rmap")]) == 1
+    assert "takes a mission (.rml) or a package" in capsys.readouterr().err
