@@ -31,6 +31,37 @@ VARIANTS = {
 }
 
 
+# The house of Fig. 3a has doors; the bundled map leaves the region boundaries open. Sect. 7.1 runs on
+# the same map with walls (static obstacles) that leave a 1 m door in each shared boundary.
+HOUSE_WALLS = """
+obstacle wall_bedroom_1 box (3.95, 0) (4.05, 1.5)
+obstacle wall_bedroom_2 box (3.95, 2.5) (4.05, 4)
+obstacle wall_bathroom_1 box (3.95, 4) (4.05, 5)
+obstacle wall_bathroom_2 box (3.95, 6) (4.05, 7)
+obstacle wall_living_1 box (5.95, 3) (6.05, 4.5)
+obstacle wall_living_2 box (5.95, 5.5) (6.05, 7)
+obstacle wall_kitchen_1 box (5.95, 0) (6.05, 1)
+obstacle wall_kitchen_2 box (5.95, 2) (6.05, 3)
+obstacle wall_between_1 box (6.05, 2.95) (9.5, 3.05)
+obstacle wall_between_2 box (10.5, 2.95) (12, 3.05)
+"""
+
+
+def variant(example: str, build: Path, *, mission_extra: str = "", map_extra: str = "") -> Path:
+    """A copy of a bundled example with lines added to its mission and its map."""
+    src = EXAMPLES / example
+    dst = build / f"{example}-variant"
+    dst.mkdir(parents=True, exist_ok=True)
+    for f in sorted(src.iterdir()):
+        text = f.read_text(encoding="utf-8") if f.suffix in (".rml", ".rmap") else None
+        if text is None:
+            (dst / f.name).write_bytes(f.read_bytes())
+            continue
+        extra = mission_extra if f.suffix == ".rml" else map_extra
+        (dst / f.name).write_text(text + extra, encoding="utf-8")
+    return dst / f"{example}.rml"
+
+
 def compile_variant(mission: Path, options: list[str], out: Path) -> dict:
     """`rmc compile` in its own process; its JSON summary plus the process's wall time."""
     t0 = time.perf_counter()
@@ -55,6 +86,18 @@ def _run(job: tuple[str, int, dict]) -> dict:
 def simulate_all(jobs: list[tuple[str, int, dict]], workers: int) -> list[dict]:
     with ProcessPoolExecutor(max_workers=workers) as pool:
         return list(pool.map(_run, jobs))
+
+
+def experiment(mission: Path, variants: dict[str, list[str]], options: dict, seeds: list[int], build: Path,
+               jobs: int) -> tuple[dict, dict, dict]:
+    """Each variant compiled and simulated on the same seeds: (compile summaries, packages, runs)."""
+    compiled, packages, runs = {}, {}, {}
+    for name, flags in variants.items():
+        out_dir = build / (mission.stem + "-" + name.replace(" ", "-"))
+        compiled[name] = compile_variant(mission, flags, out_dir)
+        packages[name] = str(out_dir / f"{compiled[name]['package']}")
+        runs[name] = simulate_all([(packages[name], s, options) for s in seeds], jobs)
+    return compiled, packages, runs
 
 
 def totals(runs: list[dict]) -> dict:
@@ -130,28 +173,19 @@ def main(argv=None) -> int:
     report: list[str] = []
 
     # ---- Fig. 1: example 1 three ways
-    e1 = EXAMPLES / "example1" / "example1.rml"
-    e1_runs, e1_pkgs, e1_compiled = {}, {}, {}
-    e1_options = {"duration": 120.0 * scale, "obstacles": 0}
-    for name, options in VARIANTS.items():
-        out_dir = build / ("example1-" + name.replace(" ", "-"))
-        e1_compiled[name] = compile_variant(e1, options, out_dir)
-        e1_pkgs[name] = str(out_dir / "example1_controller")
-        e1_runs[name] = simulate_all([(e1_pkgs[name], s, e1_options) for s in seeds], args.jobs)
+    # with a person who may stand in the passage (`dynamic obstacles`), as a blocker in the runs
+    e1 = variant("example1", build, mission_extra="dynamic obstacles\n")
+    e1_options = {"duration": 120.0 * scale, "obstacles": 1, "kind": "blocker"}
+    e1_compiled, e1_pkgs, e1_runs = experiment(e1, VARIANTS, e1_options, seeds, build, args.jobs)
     stuck = first_seed(e1_runs["no resolution"], seeds, lambda r: any(not e["resolved"] for e in r["events"]))
     figure([(e1_pkgs[n], stuck, e1_options, f"({c}) {n}, seed {stuck}") for c, n in zip("abc", VARIANTS)],
            figures / "fig1.png")
 
     # ---- Sect. 7.1: garbage collection, 2 dynamic obstacles
-    gc = EXAMPLES / "garbage_collection" / "garbage_collection.rml"
+    gc = variant("garbage_collection", build, map_extra=HOUSE_WALLS)
     gc_variants = {"no resolution": ["--no-deadlock-resolution"], "integrated": []}
-    gc_runs, gc_pkgs, gc_compiled = {}, {}, {}
-    gc_options = {"duration": 600.0 * scale, "obstacles": 2, "kind": "cooperative"}
-    for name, options in gc_variants.items():
-        out_dir = build / ("garbage-" + name.replace(" ", "-"))
-        gc_compiled[name] = compile_variant(gc, options, out_dir)
-        gc_pkgs[name] = str(out_dir / "garbage_collection_controller")
-        gc_runs[name] = simulate_all([(gc_pkgs[name], s, gc_options) for s in seeds], args.jobs)
+    gc_options = {"duration": 300.0 * scale, "obstacles": 2, "kind": "cooperative"}
+    gc_compiled, gc_pkgs, gc_runs = experiment(gc, gc_variants, gc_options, seeds, build, args.jobs)
     subprocess.run([sys.executable, "-m", "rmc", "explain", str(gc), "--figure", str(figures / "fig3a.png")],
                    check=True, capture_output=True)
     resolved_seed = first_seed(gc_runs["integrated"], seeds, lambda r: any(e["resolved"] for e in r["events"]))
@@ -166,13 +200,8 @@ def main(argv=None) -> int:
 
     # ---- Sect. 7.3: quadrotors, one dynamic obstacle that blocks the opening
     qd = EXAMPLES / "quadrotors" / "quadrotors.rml"
-    qd_runs, qd_pkgs, qd_compiled = {}, {}, {}
     qd_options = {"duration": 90.0 * scale, "obstacles": 1, "kind": "blocker"}
-    for name, options in gc_variants.items():
-        out_dir = build / ("quadrotors-" + name.replace(" ", "-"))
-        qd_compiled[name] = compile_variant(qd, options, out_dir)
-        qd_pkgs[name] = str(out_dir / "quadrotors_controller")
-        qd_runs[name] = simulate_all([(qd_pkgs[name], s, qd_options) for s in seeds], args.jobs)
+    qd_compiled, qd_pkgs, qd_runs = experiment(qd, gc_variants, qd_options, seeds, build, args.jobs)
     q_seed = first_seed(qd_runs["integrated"], seeds, lambda r: any(e["resolved"] for e in r["events"]))
     figure([(qd_pkgs[n], q_seed, qd_options, f"{n}, seed {q_seed}") for n in gc_variants], figures / "fig4.png",
            three_d=True)
@@ -207,9 +236,10 @@ def main(argv=None) -> int:
       "slowest robot's top speed and are reported to the controller with a 0.1 m sensing margin.\n")
 
     w("## Fig. 1: Example 1 three ways\n")
-    w("Two holonomic robots swap G1 and G2 (`examples/example1`), no dynamic obstacles, "
-      f"{e1_options['duration']:g} s per run. (a) the separation baseline of Fig. 1a (no two agents in one "
-      "region), (b) the local planner without deadlock resolution (Fig. 1b), (c) integrated (Fig. 1c).\n")
+    w("Two holonomic robots swap G1 and G2 (`examples/example1` with `dynamic obstacles` added), and one "
+      f"blocker that walks to the passage and stands there 40 s; {e1_options['duration']:g} s per run. "
+      "(a) the separation baseline of Fig. 1a (no two agents in one region; obstacles not modelled), "
+      "(b) the local planner without deadlock resolution (Fig. 1b), (c) integrated (Fig. 1c).\n")
     w(HEADER)
     for name in VARIANTS:
         w(_row(f"({'abc'[list(VARIANTS).index(name)]}) {name}", totals(e1_runs[name])))
@@ -224,7 +254,9 @@ def main(argv=None) -> int:
     w("## Sect. 7.1: garbage collection with two dynamic obstacles\n")
     gi = gc_compiled["integrated"]
     w(f"Two humanoids (0.1 m/s), {len(seeds)} initial conditions × 2 cooperative dynamic obstacles, "
-      f"{gc_options['duration']:g} s per run; the same seeds without deadlock resolution.\n")
+      f"{gc_options['duration']:g} s per run; the same seeds without deadlock resolution. The map is "
+      "`examples/garbage_collection/house.rmap` with walls that leave a 1 m door in every shared "
+      "boundary (the house of Fig. 3a has doors; `HOUSE_WALLS` in `bench/paper.py`).\n")
     w("| | rmc | paper |\n|---|---|---|")
     w(f"| synthesis (compile, revise, recovering strategy, checked) | {gi['process_seconds']} s | 84 s |")
     w(f"| automaton states | {gi['strategy_states']:,} | 5,836 |")
@@ -272,8 +304,17 @@ def main(argv=None) -> int:
     for name, s in qd_compiled.items():
         w(f"| {name} | {s['strategy_states']:,} | {s['memory_propositions']} | {len(s['revisions'])} | "
           f"{s['process_seconds']} |")
-    w(f"\n![Fig. 4](figures/fig4.png)\n\nSeed {q_seed}: with resolution, a quadrotor blocked on its way "
-      "to the opening is sent the other way (up the stairs); without, it waits for the obstacle to leave.\n")
+    w(f"\n![Fig. 4](figures/fig4.png)\n\nSeed {q_seed}.\n")
+    qt = totals(qd_runs["integrated"])
+    w(f"With resolution {qt['resolved']} of {qt['deadlocks']} deadlocks were resolved, {qt['answered']} answered by "
+      f"the strategy and {qt['unanswered_with_input']} on red transitions. Which transitions are red is the "
+      "revision's choice: in rmc's revision of this mission the transitions toward the opening are red for "
+      "the quadrotor that the strategy sends through it, so a blocker standing in the opening meets it on a "
+      "red transition, and the paper's run (the blocked robot takes the stairs instead) happens only where "
+      "the deadlock is allowed. The mined assumptions:\n")
+    for text in qd_compiled["integrated"]["revisions"]:
+        w(f"- {text['text']}")
+    w("")
     out.write_text("\n".join(report) + "\n", encoding="utf-8")
     print(f"wrote {out} and {figures}/ in {time.perf_counter() - started:.0f} s")
     return 0

@@ -37,7 +37,7 @@ from __future__ import annotations
 import base64
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -479,7 +479,7 @@ def _unicycle_body_set(name: str, k: int, epsilon: float) -> tuple[np.ndarray, n
     """R̂ in the body frame for grid speed v0[k]: an IRIS polytope around (v0, 0) excluding the closed
     cell (half-width one grid step, less 0.1 %) of every grid point with γ > ε. None if (v0, 0) is infeasible."""
     from .geometry import Box, vertices
-    from .iris import SeedInObstacle, free_polytope
+    from .iris import free_polytope
 
     t = table(name)
     u = t["u"]

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from rmc.compiler.cli import main
-from conftest import EXAMPLES, REPO
+from conftest import EXAMPLES
 
 EXAMPLE1 = EXAMPLES / "example1" / "example1.rml"
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, strategies as st
 
 from rmc.compiler.codegen import automaton_of
 from rmc.compiler.driver import compile_spec
@@ -13,7 +13,6 @@ from rmc.compiler.diagnostics import Reporter
 from rmc.compiler.maps import load_workspace as _load
 from rmc.compiler.printers.json import expr_to_json
 from rmc.compiler.synth import synthesize
-from rmc.runtime import geometry
 from rmc.runtime.automaton import Automaton, Variable
 from rmc.runtime.deadlock import DeadlockSensor, Detection, SensingSettings
 from rmc.runtime.monitor import Assumption, Monitor, evaluate

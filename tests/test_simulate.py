@@ -114,3 +114,19 @@ def test_rmc_simulate_rejects_what_is_not_a_package(tmp_path, capsys):
     assert "is not a controller package" in capsys.readouterr().err
     assert main(["simulate", str(EXAMPLES / "example1" / "example1.rmap")]) == 1
     assert "takes a mission (.rml) or a package" in capsys.readouterr().err
+
+
+def test_animation_gif_and_a_clear_error_for_mp4_without_ffmpeg(packages, tmp_path):
+    import shutil
+
+    from rmc.runtime.controller import ControllerError
+    from rmc.runtime.simulator import animate
+
+    run = simulate(packages["example1"], seed=0, duration=3.0)
+    gif = animate(run, tmp_path / "run.gif")
+    assert gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+    with pytest.raises(ControllerError, match="write .gif or .mp4"):
+        animate(run, tmp_path / "run.avi")
+    if shutil.which("ffmpeg") is None:
+        with pytest.raises(ControllerError, match="needs ffmpeg"):
+            animate(run, tmp_path / "run.mp4")
