@@ -459,10 +459,7 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("-o", "--output", default="build", metavar="DIR",
                       help="directory to write the package project into (default: build)")
     comp.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    comp.add_argument("--robotics-init", action="store_true",
-                      help="slugs's --sysInitRoboticsSemantics for every synthesis")
-    comp.add_argument("--max-iterations", type=int, metavar="N",
-                      help="stop revising after N rounds of mining (default 20)")
+    _revision_options(comp)
     comp.add_argument("--max-states", type=int, metavar="N",
                       help="largest strategy written, in states (default 1,000,000)")
     _mission_options(comp)
@@ -494,10 +491,7 @@ def build_parser() -> argparse.ArgumentParser:
     explain.add_argument("--strategy", metavar="OUT",
                          help="write the revised spec's strategy, with recovery (it also answers moves "
                          "that break a mined assumption where it can), as OUT.json, OUT.dot or slugs text")
-    explain.add_argument("--robotics-init", action="store_true",
-                         help="slugs's --sysInitRoboticsSemantics for every synthesis")
-    explain.add_argument("--max-iterations", type=int, metavar="N",
-                         help="stop after N rounds of mining (default 20)")
+    _revision_options(explain)
     _mission_options(explain)
     explain.set_defaults(run=_cmd_explain)
 
@@ -545,6 +539,14 @@ def build_parser() -> argparse.ArgumentParser:
     mode.add_argument("--write", "-w", action="store_true", help="rewrite the files in place")
     fmt.set_defaults(run=_cmd_fmt)
     return parser
+
+
+def _revision_options(p: argparse.ArgumentParser) -> None:
+    """The options of the commands that revise a mission (`explain`, `compile`)."""
+    p.add_argument("--robotics-init", action="store_true",
+                   help="slugs's --sysInitRoboticsSemantics for every synthesis")
+    p.add_argument("--max-iterations", type=int, metavar="N",
+                   help="stop after N rounds of mining (default 20)")
 
 
 def _mission_options(p: argparse.ArgumentParser, obstacles: bool = True) -> None:

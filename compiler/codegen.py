@@ -75,16 +75,20 @@ def _digest(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def _sensor_variables(spec: Spec) -> list[str]:
+    """The env Booleans that are sensors: neither deadlock inputs nor action completions."""
+    special = set(spec.motion.deadlock_inputs) | {a.completion for a in spec.motion.actions}
+    return [v.name for v in spec.variables if v.owner == ENV and v.is_bool and v.name not in special]
+
+
 def _robots(mission, spec: Spec) -> list[dict[str, Any]]:
     motion = spec.motion
     robots = []
-    env_bools = [v.name for v in spec.variables if v.owner == ENV and v.is_bool]
-    special = set(motion.deadlock_inputs) | {a.completion for a in motion.actions}
+    sensors_all = _sensor_variables(spec)
     for r in mission.robots:
         m = motion.robot(r.name)
         prefix = r.name + "."
-        sensors = [[name[len(prefix):], name] for name in env_bools
-                   if name.startswith(prefix) and name not in special]
+        sensors = [[name[len(prefix):], name] for name in sensors_all if name.startswith(prefix)]
         actions = [[a.activation[len(prefix):], a.activation, a.completion] for a in motion.actions
                    if a.activation.startswith(prefix)]
         robots.append({"name": r.name, "model": asdict(r.model), "start": r.start, "region": m.region,
@@ -96,9 +100,7 @@ def _robots(mission, spec: Spec) -> list[dict[str, Any]]:
 def manifest(mission, spec: Spec, automaton: Automaton, *, options: dict[str, Any],
              revisions: list[str], stats: dict[str, Any]) -> dict[str, Any]:
     robot_names = {r.name for r in mission.robots}
-    env_bools = [v.name for v in spec.variables if v.owner == ENV and v.is_bool]
-    special = set(spec.motion.deadlock_inputs) | {a.completion for a in spec.motion.actions}
-    global_sensors = [[n, n] for n in env_bools if n not in special and n.split(".")[0] not in robot_names]
+    global_sensors = [[n, n] for n in _sensor_variables(spec) if n.split(".")[0] not in robot_names]
     source = Path(mission.path)
     doc = {
         "format": FORMAT,

@@ -626,9 +626,8 @@ def run(package: Package | str | Path, args: argparse.Namespace, *, out=None) ->
     out = out or sys.stdout
     if args.obstacles < 0 or args.duration <= 0:
         raise ControllerError("--obstacles takes a count of obstacles and --duration a positive time")
-    for option, target in (("--plot", args.plot), ("--animate", args.animate)):
-        if target and option == "--plot" and Path(target).suffix not in (".png", ".svg"):
-            raise ControllerError(f"cannot draw `{target}`: the plot is written as .png or .svg")
+    if args.plot and Path(args.plot).suffix not in (".png", ".svg"):
+        raise ControllerError(f"cannot draw `{args.plot}`: the plot is written as .png or .svg")
     bar = None
     progress = None
     if not args.json and sys.stderr.isatty():
