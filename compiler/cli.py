@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Callable, Sequence
@@ -37,11 +38,23 @@ def _console(stream=None):
                    width=None if stream.isatty() else 100, no_color=not stream.isatty())
 
 
+MAX_ERRORS_SHOWN = 20
+
+
 def _print_diagnostics(diagnostics: Sequence[Diagnostic]) -> None:
+    """Print diagnostics to standard error; after `MAX_ERRORS_SHOWN` errors, only how many more."""
     from rich.text import Text
 
     console = _console(sys.stderr)
-    for d in diagnostics:
+    shown = 0
+    for i, d in enumerate(diagnostics):
+        if shown == MAX_ERRORS_SHOWN:
+            more = sum(e.is_error for e in diagnostics[i:])
+            if more:
+                console.print(f"... and {more} more error{'s' if more != 1 else ''}\n", soft_wrap=True,
+                              markup=False)
+                return
+        shown += d.is_error
         style = {"error": "bold red", "warning": "bold yellow"}.get(d.severity, "bold")
         text = d.render()
         head, _, rest = text.partition("\n")
@@ -67,9 +80,45 @@ def _compile(path: Path, args):
         raise _UsageError("--baseline separation already runs without deadlock resolution; drop "
                           "--no-deadlock-resolution")
     options = LowerOptions(deadlock_resolution=not args.no_deadlock_resolution and baseline is None)
-    compiled = compile_spec(path, options, passes=default_pipeline(baseline, obstacles or 0))
+    compiled = compile_spec(path, options, passes=default_pipeline(baseline, obstacles or 0),
+                            allow=_allowed(args))
     _print_diagnostics(compiled.warnings)
     return compiled
+
+
+def _allowed(args):
+    """The folders `--allow-path` opens to `use map` and `mesh` beyond the files' own folders."""
+    from .sources import Folders
+
+    return Folders.of(getattr(args, "allow_path", None) or ())
+
+
+def _write_output(target: str | Path, text: str, what: str) -> None:
+    """Write a file the user asked for; a diagnostic (not a traceback) when that is impossible."""
+    try:
+        Path(target).write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise DiagnosticError(_output_error(target, what, exc)) from None
+
+
+def _output_error(target: str | Path, what: str, exc: OSError) -> Diagnostic:
+    return Diagnostic.error("E0508", f"cannot write the {what} `{target}`: {exc.strerror or exc}",
+                            help="name a file in a folder that exists and that you may write to")
+
+
+def _check_output_folder(out: Path) -> None:
+    """Refuse an output folder that cannot hold a package before any long work starts."""
+    if out.is_symlink() or (out.exists() and not out.is_dir()):
+        raise DiagnosticError(Diagnostic.error(
+            "E0508", f"the output folder `{out}` is {'a symbolic link' if out.is_symlink() else 'not a folder'}",
+            help="give -o a folder (it is created when missing)"))
+    existing = out
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
+        raise DiagnosticError(Diagnostic.error(
+            "E0508", f"cannot create the output folder `{out}`: `{existing}` is not a folder you may write to",
+            help="give -o a folder you may write to"))
 
 
 def _progress(args):
@@ -155,7 +204,10 @@ def _cmd_explain(args) -> int:
     if args.figure:
         from .figure import draw_revisions
 
-        draw_revisions(compiled.mission.workspace, revision, compiled.spec, args.figure)
+        try:
+            draw_revisions(compiled.mission.workspace, revision, compiled.spec, args.figure)
+        except OSError as exc:
+            raise DiagnosticError(_output_error(args.figure, "figure", exc)) from None
         summary["figure"] = args.figure
     _emit(summary, args, report.render_explain)
     if revision.problem is not None:
@@ -209,6 +261,7 @@ def _build_package(args, out: Path) -> tuple[dict, Path | None]:
 def _cmd_compile(args) -> int:
     from . import report
 
+    _check_output_folder(Path(args.output))
     summary, root = _build_package(args, Path(args.output))
     if root is None:
         problem = summary.pop("_problem")
@@ -255,7 +308,7 @@ def _check_map(path: Path, args) -> int:
     from .maps import load_workspace
 
     reporter = Reporter()
-    ws = load_workspace(path, reporter)
+    ws = load_workspace(path, reporter, allow=_allowed(args))
     reporter.check()
     _print_diagnostics(reporter.warnings)
     return _emit(_map_summary(ws), args, report.render_map)
@@ -332,7 +385,7 @@ def _cmd_export(args) -> int:
     spec = _load_spec(Path(args.file), args)
     text = FORMATS[args.format](spec)
     if args.output and args.output != "-":
-        Path(args.output).write_text(text, encoding="utf-8")
+        _write_output(args.output, text, "output file")
     else:
         sys.stdout.write(text)
     return EXIT_OK
@@ -383,7 +436,7 @@ def _write_machine(machine, target: str, original) -> None:
     if target == "-":
         sys.stdout.write(text)
     else:
-        Path(target).write_text(text, encoding="utf-8")
+        _write_output(target, text, "strategy file")
 
 
 def _cmd_synth(args) -> int:
@@ -447,7 +500,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="decide realizability with slugs's --sysInitRoboticsSemantics")
     check.add_argument("--no-revision", action="store_true",
                        help="decide realizability only, without mining deadlock assumptions")
-    check.add_argument("--max-iterations", type=int, metavar="N", help=argparse.SUPPRESS)
+    check.add_argument("--max-iterations", type=_positive, metavar="N", help=argparse.SUPPRESS)
     check.set_defaults(run=_cmd_check)
 
     comp = sub.add_parser("compile", help="compile a mission into a controller package",
@@ -460,7 +513,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="directory to write the package project into (default: build)")
     comp.add_argument("--json", action="store_true", help="print the result as one JSON object")
     _revision_options(comp)
-    comp.add_argument("--max-states", type=int, metavar="N",
+    comp.add_argument("--max-states", type=_positive, metavar="N",
                       help="largest strategy written, in states (default 1,000,000)")
     _mission_options(comp)
     comp.set_defaults(run=_cmd_compile)
@@ -474,8 +527,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_arguments(sim)
     sim.add_argument("--robotics-init", action="store_true", help=argparse.SUPPRESS)
-    sim.add_argument("--max-iterations", type=int, metavar="N", help=argparse.SUPPRESS)
-    sim.add_argument("--max-states", type=int, metavar="N", help=argparse.SUPPRESS)
+    sim.add_argument("--max-iterations", type=_positive, metavar="N", help=argparse.SUPPRESS)
+    sim.add_argument("--max-states", type=_positive, metavar="N", help=argparse.SUPPRESS)
     _mission_options(sim, obstacles=False)
     sim.set_defaults(run=_cmd_simulate)
 
@@ -521,13 +574,14 @@ def build_parser() -> argparse.ArgumentParser:
                        "counterstrategy) and write it: OUT.json (rmc-strategy JSON), OUT.dot "
                        "(Graphviz), anything else in slugs's text format; `-` for standard output "
                        "(the RESULT line or JSON then goes to standard error)")
-    synth.add_argument("--max-states", type=int, metavar="N",
+    synth.add_argument("--max-states", type=_positive, metavar="N",
                        help="largest explicit machine listed, in states (default 1,000,000; "
                        "transitions up to 10 N)")
     synth.add_argument("--no-check", action="store_true",
                        help="do not run the independent checker on extracted machines")
     synth.add_argument("--json", action="store_true", help="print one JSON object instead of RESULT")
     synth.add_argument("--no-deadlock-resolution", action="store_true", help=argparse.SUPPRESS)
+    _allow_option(synth)
     synth.set_defaults(run=_cmd_synth)
 
     fmt = sub.add_parser("fmt", help="print missions or maps in canonical formatting",
@@ -541,12 +595,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _positive(text: str) -> int:
+    """An argparse type: a whole number of at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not `{text}`") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number of at least 1, not {value}")
+    return value
+
+
 def _revision_options(p: argparse.ArgumentParser) -> None:
     """The options of the commands that revise a mission (`explain`, `compile`)."""
     p.add_argument("--robotics-init", action="store_true",
                    help="slugs's --sysInitRoboticsSemantics for every synthesis")
-    p.add_argument("--max-iterations", type=int, metavar="N",
+    p.add_argument("--max-iterations", type=_positive, metavar="N",
                    help="stop after N rounds of mining (default 20)")
+
+
+def _allow_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--allow-path", action="append", metavar="DIR",
+                   help="let `use map` and `mesh` paths lead into DIR (repeatable); by default they must stay "
+                        "in the folder of the file that names them")
 
 
 def _mission_options(p: argparse.ArgumentParser, obstacles: bool = True) -> None:
@@ -554,6 +625,7 @@ def _mission_options(p: argparse.ArgumentParser, obstacles: bool = True) -> None
 
     p.add_argument("--no-deadlock-resolution", action="store_true",
                    help="declare no deadlock inputs (the paper's local planner without resolution, Fig. 1b)")
+    _allow_option(p)
     p.add_argument("--baseline", choices=BASELINES,
                    help="build the baseline of Fig. 1a instead: no local planner, agents never share a region")
     if obstacles:

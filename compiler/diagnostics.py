@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import bisect
 import difflib
+import re
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
@@ -202,8 +203,23 @@ def known_names_help(kind: str, name: str, candidates: Iterable[str]) -> str:
     return f"known {kind}s: {shown}"
 
 
+# control characters (but the newline; a tab is shown as a space), bidirectional overrides and lone surrogates: shown as U+FFFD,
+# so that a source cannot drive the terminal (escape sequences) or reorder what the user reads
+_UNPRINTABLE = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u200e\u200f\u202a-\u202e\u2066-\u2069\ud800-\udfff]")
+
+
+def printable(text: str) -> str:
+    """`text` safe for a terminal: every character that is not printable becomes one U+FFFD (one
+    column each, so carets stay under what they mark)."""
+    return _UNPRINTABLE.sub("\ufffd", text.replace("\t", " "))
+
+
 def render(diagnostic: Diagnostic) -> str:
-    """Plain-text rustc-style rendering of one diagnostic."""
+    """Plain-text rustc-style rendering of one diagnostic (terminal-safe: see `printable`)."""
+    return printable(_render(diagnostic))
+
+
+def _render(diagnostic: Diagnostic) -> str:
     d = diagnostic
     out = [f"{d.severity}[{d.code}]: {d.message}"]
     width = 1
@@ -256,6 +272,6 @@ def internal_error_text(exc: BaseException) -> str:
     if tb is not None:
         frame = tb.tb_frame
         where = f" (in {frame.f_code.co_name}, {frame.f_code.co_filename.rsplit('/', 1)[-1]}:{tb.tb_lineno})"
-    return (f"internal error[E9999]: {type(exc).__name__}: {exc}{where}\n"
-            f"  = note: this is a bug in rmc, not in your input\n"
-            f"  = help: please report it at {ISSUE_TRACKER} with the command and input files")
+    return printable(f"internal error[E9999]: {type(exc).__name__}: {exc}{where}\n"
+                     f"  = note: this is a bug in rmc, not in your input\n"
+                     f"  = help: please report it at {ISSUE_TRACKER} with the command and input files")

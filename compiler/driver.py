@@ -14,7 +14,7 @@ from .diagnostics import Diagnostic, DiagnosticError, Label, Reporter
 from .ir import Spec
 from .lower import LowerOptions, Mission, lower
 from .passes import Inverse, Observer, Pass, default_pipeline, run_pipeline
-from .sources import read_source
+from .sources import Folders, read_source
 
 
 @dataclass(frozen=True)
@@ -30,8 +30,10 @@ class Compiled:
         return self.mission.warnings
 
 
-def load_mission(path: str | Path, options: LowerOptions = LowerOptions()) -> Mission:
-    """Read, parse and lower a mission file and the map it uses."""
+def load_mission(path: str | Path, options: LowerOptions = LowerOptions(), *,
+                 allow: Folders = Folders()) -> Mission:
+    """Read, parse and lower a mission file and the map it uses. The map (and its meshes) must lie in
+    the mission's folder or below it, or in a folder of `allow`."""
     from .maps import load_workspace
     from .parser import parse_mission
 
@@ -47,8 +49,9 @@ def load_mission(path: str | Path, options: LowerOptions = LowerOptions()) -> Mi
         raise DiagnosticError(Diagnostic.error(
             "E0503", "the mission names more than one map", Label(uses[1].span, "second map"),
             Label(uses[0].span, "first map"), help="keep one `use map` line"))
+    map_path = allow.resolve(path.parent, uses[0].path, what="map file", code="E0505", span=uses[0].span)
     reporter = Reporter()
-    workspace = load_workspace(path.parent / uses[0].path, reporter, referenced_from=uses[0].span)
+    workspace = load_workspace(map_path, reporter, referenced_from=uses[0].span, allow=allow)
     reporter.check()
     assert workspace is not None
     mission = lower(tree, source, workspace, reporter=reporter, options=options)
@@ -58,8 +61,10 @@ def load_mission(path: str | Path, options: LowerOptions = LowerOptions()) -> Mi
 
 
 def compile_spec(path: str | Path, options: LowerOptions = LowerOptions(),
-                 passes: tuple[Pass, ...] | None = None, observer: Observer | None = None) -> Compiled:
-    """Load a mission and run the pass pipeline (default: `default_pipeline()`) on its spec."""
-    mission = load_mission(path, options)
+                 passes: tuple[Pass, ...] | None = None, observer: Observer | None = None, *,
+                 allow: Folders = Folders()) -> Compiled:
+    """Load a mission (its files confined as `load_mission` says) and run the pass pipeline (default:
+    `default_pipeline()`) on its spec."""
+    mission = load_mission(path, options, allow=allow)
     spec, inverses = run_pipeline(mission.spec, default_pipeline() if passes is None else passes, observer)
     return Compiled(mission, spec, inverses)

@@ -38,6 +38,7 @@ from typing import Iterable
 from . import ast
 from .diagnostics import (Diagnostic, DiagnosticError, Label, Reporter, Source, Span,
                           known_names_help)
+from .sources import MAX_MESH_BYTES, Folders, read_bytes
 from ..runtime import geometry as geo
 from ..runtime.workspace import RELATIVE_TOLERANCE, Obstacle, Region, Workspace
 
@@ -45,12 +46,12 @@ _SHAPE_NOUN = {ast.BoxShape: "box", ast.PolygonShape: "polygon", ast.PolyhedronS
                ast.MeshShape: "mesh"}
 
 
-def load_workspace(path: Path, reporter: Reporter, *,
-                   referenced_from: Span | None = None) -> Workspace | None:
+def load_workspace(path: Path, reporter: Reporter, *, referenced_from: Span | None = None,
+                   allow: Folders = Folders()) -> Workspace | None:
     """Read, parse and build the map file at `path` (None, with diagnostics, when that fails).
 
     A missing or unreadable file is E0501, labelled at `referenced_from` (the `use map "..."` string of
-    a mission) when given.
+    a mission) when given. Meshes must lie in the map's folder (or below it) or in a folder of `allow`.
     """
     from .parser import parse_map
     from .sources import read_source
@@ -63,13 +64,13 @@ def load_workspace(path: Path, reporter: Reporter, *,
         for d in exc.diagnostics:
             reporter.report(d)
         return None
-    return build_workspace(tree, source, base_dir=path.parent, reporter=reporter)
+    return build_workspace(tree, source, base_dir=path.parent, reporter=reporter, allow=allow)
 
 
-def build_workspace(tree: ast.MapFile, source: Source, *, base_dir: Path,
-                    reporter: Reporter) -> Workspace | None:
+def build_workspace(tree: ast.MapFile, source: Source, *, base_dir: Path, reporter: Reporter,
+                    allow: Folders = Folders()) -> Workspace | None:
     """Check a parsed map and build its workspace; None only when errors were reported."""
-    return _Builder(tree, source, Path(base_dir), reporter).build()
+    return _Builder(tree, source, Path(base_dir), reporter, allow).build()
 
 
 def _labels(*pairs: tuple[Span | None, str]) -> tuple[Label, ...]:
@@ -87,8 +88,10 @@ def _quantity(value: float, dim: int, exact: bool = True) -> str:
 
 
 class _Builder:
-    def __init__(self, tree: ast.MapFile, source: Source, base_dir: Path, reporter: Reporter):
+    def __init__(self, tree: ast.MapFile, source: Source, base_dir: Path, reporter: Reporter,
+                 allow: Folders = Folders()):
         self.tree = tree
+        self.allow = allow
         self.source = source
         self.base_dir = base_dir
         self.reporter = reporter
@@ -281,7 +284,13 @@ class _Builder:
         return span.source.span(span.start + at, span.start + end + 1) if 0 <= at < end else span
 
     def mesh(self, node: ast.MeshShape) -> geo.Mesh | None:
-        path = self.base_dir / node.path
+        label = self.string_span(node)
+        try:
+            path = self.allow.resolve(self.base_dir, node.path, what="mesh file", code="E0505", span=label)
+        except DiagnosticError as exc:
+            for d in exc.diagnostics:
+                self.reporter.report(d)
+            return None
         if path not in self.meshes:
             if not path.exists():
                 self.meshes[path] = "missing"
@@ -289,13 +298,18 @@ class _Builder:
                 self.meshes[path] = "a directory"
             else:
                 try:
-                    self.meshes[path] = geo.load_mesh(path)
+                    data = read_bytes(path, what="mesh file", code="E0307", limit=MAX_MESH_BYTES, referenced_from=label)
+                    self.meshes[path] = geo.load_mesh(path, data)
+                except DiagnosticError as exc:
+                    self.meshes[path] = exc.diagnostics[0]
                 except geo.MeshError as exc:
                     self.meshes[path] = str(exc)
         loaded = self.meshes[path]
         if isinstance(loaded, geo.Mesh):
             return loaded
-        label = self.string_span(node)
+        if isinstance(loaded, Diagnostic):
+            self.reporter.report(loaded)
+            return None
         shown = os.path.normpath(path)
         help = "mesh paths are relative to the folder of the map file"
         if loaded == "missing":

@@ -190,12 +190,19 @@ class MeshError(ValueError):
     """A mesh file could not be read as a triangle mesh."""
 
 
-def load_mesh(path: str | Path) -> Mesh:
-    """Read an STL, OBJ or PLY file (anything trimesh reads) as a `Mesh`, merging duplicate vertices."""
+def load_mesh(path: str | Path, data: bytes | None = None) -> Mesh:
+    """Read an STL, OBJ or PLY file (anything trimesh reads) as a `Mesh`, merging duplicate vertices;
+    with `data`, those are the file's bytes (already read) and `path` only gives the file type."""
+    import io
+
     import trimesh  # only here: the runtime needs it for nothing else
 
     try:
-        loaded = trimesh.load(str(path), force="mesh")
+        if data is None:
+            loaded = trimesh.load(str(path), force="mesh")
+        else:
+            loaded = trimesh.load(io.BytesIO(data), file_type=Path(path).suffix.lstrip(".").lower() or None,
+                                  force="mesh")
     except Exception as exc:  # trimesh raises many types; this is the one seam to it
         raise MeshError(f"{type(exc).__name__}: {exc}") from exc
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:

@@ -10,6 +10,7 @@ import pytest
 from rmc.compiler import ast, maps
 from rmc.compiler.diagnostics import Reporter, Source
 from rmc.compiler.maps import build_workspace, load_workspace
+from rmc.compiler.sources import Folders
 from rmc.runtime import geometry as geo
 from rmc.runtime.workspace import Workspace
 
@@ -46,9 +47,13 @@ def at_repo(monkeypatch):
     monkeypatch.chdir(REPO)
 
 
+# the test maps share the meshes of tests/data/meshes, outside their own folders
+TEST_FILES = Folders.of([REPO / "tests"])
+
+
 def load(path: Path) -> tuple[Workspace | None, Reporter]:
     reporter = Reporter()
-    return load_workspace(path, reporter), reporter
+    return load_workspace(path, reporter, allow=TEST_FILES), reporter
 
 
 def rendered(reporter: Reporter) -> str:

@@ -12,6 +12,7 @@ from scipy.spatial import ConvexHull
 
 from rmc.compiler.diagnostics import Reporter
 from rmc.compiler.maps import load_workspace
+from rmc.compiler.sources import Folders
 from rmc.runtime import geometry as geo, iris
 from rmc.runtime.geometry import Box, ConvexPolyhedron, Polygon
 from rmc.runtime.navigable import Blocked
@@ -22,7 +23,7 @@ MAPS = sorted(REPO.glob("examples/*/*.rmap")) + sorted(REPO.glob("tests/data/map
 
 
 def load(path: Path | str) -> Workspace:
-    ws = load_workspace(REPO / path, Reporter())
+    ws = load_workspace(REPO / path, Reporter(), allow=Folders.of([REPO / "tests"]))
     assert ws is not None, path
     return ws
 
