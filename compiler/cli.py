@@ -219,7 +219,7 @@ def _cmd_explain(args) -> int:
 def _build_package(args, out: Path) -> tuple[dict, Path | None]:
     """Compile, revise, extract and write the package under `out`: the summary and the project
     directory (None when no revision makes the mission realizable; the summary then has the problem)."""
-    from .codegen import automaton_of, package_name, write_package
+    from .codegen import PackageWriteError, automaton_of, naming_warnings, package_name, write_package
     from .explain import revision_summary, sentence
 
     path = Path(args.file)
@@ -229,6 +229,7 @@ def _build_package(args, out: Path) -> tuple[dict, Path | None]:
         raise _UsageError("--obstacles with the separation baseline models dynamic obstacles as regions the "
                           "controller cannot observe; compile the baseline without --obstacles")
     compiled = _compile(path, args)
+    _print_diagnostics(naming_warnings(compiled.mission))
     revision, fields = _revise(compiled, args)
     summary = {"mission": compiled.mission.name, "file": compiled.mission.path,
                **revision_summary(revision, compiled.spec),
@@ -249,9 +250,12 @@ def _build_package(args, out: Path) -> tuple[dict, Path | None]:
     recovery_edges = int(result.stats.get("recovery_edges", 0))
     options = {"deadlock_resolution": not args.no_deadlock_resolution and args.baseline is None,
                "baseline": args.baseline, "robotics_init": args.robotics_init}
-    root = write_package(out, compiled.mission, revision.spec, automaton, options=options,
-                         revisions=[sentence(a) for a in revision.assumptions],
-                         stats={"recovery_edges": recovery_edges})
+    try:
+        root = write_package(out, compiled.mission, revision.spec, automaton, options=options,
+                             revisions=[sentence(a) for a in revision.assumptions],
+                             stats={"recovery_edges": recovery_edges})
+    except PackageWriteError as exc:
+        raise DiagnosticError(Diagnostic.error("E0508", str(exc))) from None
     summary.update({k: v for k, v in machine_fields.items() if k.startswith("strategy")})
     summary.update(package=package_name(compiled.mission.name), output=str(root),
                    strategy_transitions=automaton.edges, recovery_edges=recovery_edges)
@@ -279,6 +283,7 @@ def _cmd_simulate(args) -> int:
 
     path = Path(args.file)
     try:
+        simulator.check_arguments(args)     # before a compile that may take minutes
         if path.suffix == ".rml":
             with tempfile.TemporaryDirectory(prefix="rmc-simulate-") as tmp:
                 # --obstacles of `simulate` counts simulated obstacles, not the baseline's modelled ones
@@ -296,6 +301,19 @@ def _cmd_simulate(args) -> int:
         return simulator.run(path, args)
     except ControllerError as exc:
         raise DiagnosticError(Diagnostic.error("E1001", str(exc))) from None
+
+
+def _cmd_verify(args) -> int:
+    from ..runtime.integrity import verify
+
+    problems = verify(args.package)
+    if args.json:
+        print(json.dumps({"package": args.package, "ok": not problems, "problems": problems}, indent=2))
+    elif not problems:
+        print(f"{args.package}: the package is intact (every file matches its manifest, every field is valid)")
+    if problems and not args.json:
+        _print_diagnostics([Diagnostic.error("E1002", p) for p in problems])
+    return EXIT_USER if problems else EXIT_OK
 
 
 def _memory_count(spec) -> int:
@@ -476,7 +494,7 @@ def _cmd_fmt(args) -> int:
                 status = EXIT_USER
         elif args.write:
             if text != source.text:
-                path.write_text(text, encoding="utf-8")
+                _write_output(path, text, "formatted file")
         else:
             sys.stdout.write(text)
     return status
@@ -531,6 +549,15 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--max-states", type=_positive, metavar="N", help=argparse.SUPPRESS)
     _mission_options(sim, obstacles=False)
     sim.set_defaults(run=_cmd_simulate)
+
+    verify = sub.add_parser("verify", help="check a controller package against its manifest",
+                            description="Check a package written by `rmc compile`: every data file against "
+                            "its sha256 in the manifest, every field of the strategy, map, models and "
+                            "assumptions, and the generated code. Exits 1 and names each problem when the "
+                            "package was changed or damaged.")
+    verify.add_argument("package", help="the package's project folder, import package or data folder")
+    verify.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    verify.set_defaults(run=_cmd_verify)
 
     explain = sub.add_parser("explain", help="mine and explain the deadlock assumptions a mission needs",
                              description="Run the revision of Sect. 4.2 (Algorithm 1) on a mission: when "

@@ -8,16 +8,35 @@
         data/automaton.json                  the strategy (`rmc.runtime.automaton`, compact)
         data/workspace.json                  the map (`rmc.runtime.workspace`)
         data/assumptions.json                env assumptions for the runtime monitor
+        data/models.json                     the robots' models: dynamics, their own tracking-error tables
 
 The package depends on the runtime only (`rmc.runtime` and numpy/scipy); importing it loads no
 compiler module, lark, dd or z3. Every file is a function of the mission, its map and the options:
-no timestamps, no absolute paths, sorted keys.
+no timestamps, no absolute paths, sorted keys. The manifest holds the sha256 of every other data
+file and of the two Python files (`rmc.runtime.integrity`).
+
+Names and text from the mission (its file name, its name) reach the generated files only through
+`repr` in Python, a TOML string escaper in `pyproject.toml`, and with control characters escaped in
+docstrings and the README. The package's name is `<mission>_controller`, a Python identifier: a
+mission name that is not one (a file stem such as `a-b` or `1abc`, without a `mission NAME` line) is
+made one, with warning W0801 (`naming_warnings`). A name that is a Python keyword (`mission class`)
+needs no change: `class_controller` is an identifier.
+
+The project folder is built afresh in a temporary folder beside it and moved into place: nothing is
+written through a link planted in the output folder, and no file of an earlier compile remains.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import json
+import keyword
+import os
+import re
+import shutil
+import stat
+import tempfile
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -25,17 +44,69 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..runtime import integrity, models as robot_models
 from ..runtime.automaton import Automaton, Variable as AutomatonVariable
 from ..runtime.controller import FORMAT, VERSION
 from ..runtime.deadlock import SensingSettings
 from ..runtime.planner import Settings
+from .diagnostics import Diagnostic, Label
 from .encoding import decode_valuation
 from .ir import ENV, Formula, Spec
 from .printers.json import expr_to_json
 
+IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")     # the `mission NAME` of RML, ASCII as in file names
+MAX_NAME = 64                                            # characters of the mission's part of a package name
+SUFFIX = "_controller"
+
+
+class PackageWriteError(Exception):
+    """The package cannot be written where asked; the message names the path and what to do."""
+
+
+def derive_package_name(mission: str) -> tuple[str, bool]:
+    """The package's name for a mission's name, and whether the name had to be changed to make it
+    a Python identifier (characters other than ASCII letters, digits and `_` become `_`, a leading
+    digit gets `m_`, a name longer than `MAX_NAME` is cut and ends in a hash of the whole).
+
+    >>> derive_package_name("example1"), derive_package_name("class")
+    (('example1_controller', False), ('class_controller', False))
+    >>> derive_package_name("a-b"), derive_package_name("1abc")
+    (('a_b_controller', True), ('m_1abc_controller', True))
+    """
+    if IDENTIFIER.match(mission) and len(mission) <= MAX_NAME:
+        name, changed = mission, False
+    else:
+        name = re.sub(r"[^A-Za-z0-9_]", "_", mission) or "m"
+        if name[0].isdigit():
+            name = "m_" + name
+        if len(name) > MAX_NAME:
+            name = name[:MAX_NAME - 9] + "_" + hashlib.sha256(mission.encode("utf-8", "surrogatepass")).hexdigest()[:8]
+        changed = True
+    package = name + SUFFIX
+    assert package.isidentifier() and package.isascii() and not keyword.iskeyword(package), package
+    return package, changed
+
 
 def package_name(mission: str) -> str:
-    return f"{mission}_controller"
+    """The import name of a mission's package (`derive_package_name`)."""
+    return derive_package_name(mission)[0]
+
+
+def naming_warnings(mission) -> list[Diagnostic]:
+    """W0801 when the package cannot carry the mission's name as it is."""
+    package, changed = derive_package_name(mission.name)
+    if not changed:
+        return []
+    stem = package[:-len(SUFFIX)]
+    if IDENTIFIER.match(mission.name):
+        labels = ()
+        why, help = f"is longer than {MAX_NAME} characters", f"shorten the `mission` line, e.g. `mission {stem}`"
+    else:
+        span = next((r.span for r in mission.robots if r.span is not None), None)
+        labels = (Label(span.source.span(0, 0), "expected `mission NAME` before this"),) if span is not None else ()
+        why, help = "is not a Python identifier", f"add a line `mission {stem}` to the mission file"
+    return [Diagnostic.warning("W0801", f"the package is named `{package}` since the mission's name "
+                                        f"`{printable(mission.name)}` {why}", *labels, help=help)]
 
 
 def automaton_of(machine, spec: Spec) -> Automaton:
@@ -53,7 +124,8 @@ def automaton_of(machine, spec: Spec) -> Automaton:
     offsets = np.concatenate([[0], np.cumsum(counts)])
     successors = np.array([s for n in machine.nodes for s in n.successors], dtype=np.int64)
     goal = np.array([n.rank[0] for n in machine.nodes], dtype=np.int64)
-    return Automaton(variables, values, goal, offsets, successors, tuple(machine.initial), machine.recovery)
+    return Automaton(variables, values, goal, offsets, successors, tuple(machine.initial), machine.recovery,
+                     goals=max(1, len(spec.sys_liveness)))
 
 
 def _where(formula: Formula) -> str:
@@ -73,6 +145,66 @@ def _assumption(formula: Formula) -> dict[str, Any]:
 
 def _digest(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+# ------------------------------------------------------------------------------ escaping
+
+def _escape(ch: str) -> str:
+    """A Python (and TOML) escape sequence for one character."""
+    code = ord(ch)
+    if code < 0x10000:
+        return f"\\u{code:04x}" if code > 0xFF else f"\\x{code:02x}"
+    return f"\\U{code:08x}"
+
+
+def printable(text: str) -> str:
+    """`text` with every character that is not printable (newlines, controls, bidirectional marks,
+    undecodable bytes of a file name) written as its escape sequence.
+
+    >>> print(printable("a\\nb\\u202e"))
+    a\\nb\\u202e
+    """
+    named = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+    return "".join(ch if ch.isprintable() else named.get(ch) or _escape(ch) for ch in text)
+
+
+def docstring(text: str) -> str:
+    """A triple-quoted Python string literal holding exactly `text`: backslashes and quotes escaped,
+    every character that is not printable, except newlines, as its escape sequence.
+
+    >>> print(docstring('say "hi" \\\\ \\x1b')[3:-3])
+    say \\"hi\\" \\\\ \\x1b
+    """
+    body = []
+    for ch in text:
+        if ch in "\\\"":
+            body.append("\\" + ch)
+        elif ch == "\n" or ch.isprintable():
+            body.append(ch)
+        else:
+            body.append(_escape(ch))
+    return '"""' + "".join(body) + '"""'
+
+
+def toml_string(text: str) -> str:
+    """A TOML basic string holding `text` (quotes, backslashes and non-printable characters escaped;
+    a lone surrogate, which TOML cannot hold, becomes U+FFFD).
+
+    >>> print(toml_string('say "hi"\\n'))
+    "say \\"hi\\"\\u000A"
+    """
+    body = []
+    for ch in text:
+        code = ord(ch)
+        if ch in "\\\"":
+            body.append("\\" + ch)
+        elif 0xD800 <= code <= 0xDFFF:
+            body.append("\\uFFFD")
+        elif not ch.isprintable():
+            body.append(f"\\u{code:04X}" if code < 0x10000 else f"\\U{code:08X}")
+        else:
+            body.append(ch)
+    return '"' + "".join(body) + '"'
 
 
 def _sensor_variables(spec: Spec) -> list[str]:
@@ -126,47 +258,52 @@ def manifest(mission, spec: Spec, automaton: Automaton, *, options: dict[str, An
     return doc
 
 
-PYPROJECT = '''[build-system]
+PYPROJECT = """[build-system]
 requires = ["setuptools>=68"]
 build-backend = "setuptools.build_meta"
 
 [project]
-name = "{dist}"
-version = "{version}"
-description = "Controller for the mission {mission}, generated by rmc {version}"
+name = {dist}
+version = {version}
+description = {description}
 requires-python = ">=3.11"
-dependencies = ["rmc=={version}"]
+dependencies = [{requirement}]
 
 [tool.setuptools]
-packages = ["{package}"]
+packages = [{package}]
 
 [tool.setuptools.package-data]
-"{package}" = ["data/*.json"]
-'''
+{package} = ["data/*.json"]
+"""
 
-INIT = '''"""Controller for the mission `{mission}`, generated by rmc {version} from {source} (sha256 {digest:.12}).
+INIT_DOC = """Controller for the mission `{mission}`, generated by rmc {version} from {source} (sha256 {digest:.12}).
 
     import {package} as c
     ctl = c.Controller(seed=0)
     commands = ctl.step(observation)     # rmc.runtime.controller.Observation -> Commands
 
-`python -m {package} simulate --help` runs it in the simulator.
+`python -m {package} simulate --help` runs it in the simulator. Importing it checks its data
+(`rmc.runtime.controller.Package.load`).
 """
+
+INIT = '''{doc}
 
 from pathlib import Path as _Path
 
 from rmc.runtime.controller import (Controller as _Controller, Observation, Package as _Package,
                                     RobotObservation)
 
+MISSION = {mission}
+SOURCE = {source}
 DATA = _Path(__file__).resolve().parent / "data"
 package = _Package.load(DATA)
 manifest = package.manifest
 
-__all__ = ["Controller", "Observation", "RobotObservation", "simulate", "manifest", "DATA"]
+__all__ = ["Controller", "Observation", "RobotObservation", "simulate", "manifest", "DATA", "MISSION", "SOURCE"]
 
 
 class Controller(_Controller):
-    """The executor of `{mission}`: see `rmc.runtime.controller.Controller`."""
+    """The executor of this mission: see `rmc.runtime.controller.Controller`."""
 
     def __init__(self, seed: int = 0, **options):
         super().__init__(package, seed=seed, **options)
@@ -187,10 +324,10 @@ from rmc.runtime.simulator import main
 
 from . import DATA
 
-sys.exit(main(sys.argv[1:], package=DATA, prog="python -m {package}"))
+sys.exit(main(sys.argv[1:], package=DATA, prog={prog}))
 '''
 
-README = '''# {package}
+README = """# {package}
 
 Controller for the mission `{mission}` (map `{map}`, {robots}), generated by rmc {version} from
 `{source}`. Install beside rmc with `pip install .`, then:
@@ -204,35 +341,131 @@ commands = ctl.step(observation)
 or simulate: `python -m {package} simulate --seed 0 --plot run.png`.
 
 Strategy: {states:,} states, {transitions:,} transitions{recovery}. Passes: {passes}.
-'''
+"""
+
+
+def _python(text: str, doc: str | None = None) -> bytes:
+    """Generated Python source, checked to parse (and to carry exactly `doc` as its docstring)."""
+    tree = ast.parse(text)
+    assert doc is None or ast.get_docstring(tree, clean=False) == doc, "a docstring escaped its quotes"
+    return text.encode("utf-8")
+
+
+def package_files(mission, spec: Spec, automaton: Automaton, *, options: dict[str, Any], revisions: list[str],
+                  stats: dict[str, Any]) -> dict[str, bytes]:
+    """Every file of the project folder, by its path relative to the folder."""
+    name = package_name(mission.name)
+    data = f"{name}/data/"
+    doc = manifest(mission, spec, automaton, options=options, revisions=revisions, stats=stats)
+    assumptions = {"initial": [_assumption(f) for f in spec.env_init],
+                   "safety": [_assumption(f) for f in spec.env_safety]}
+    files = {
+        data + "automaton.json": automaton.dumps().encode("utf-8"),
+        data + "workspace.json": mission.workspace.dumps().encode("utf-8"),
+        data + "assumptions.json": (json.dumps(assumptions, indent=1, sort_keys=True) + "\n").encode("utf-8"),
+        data + "models.json": robot_models.package_models(r.model for r in mission.robots).encode("utf-8"),
+    }
+    source, digest = doc["source"]["file"], doc["source"]["sha256"]
+    init_doc = INIT_DOC.format(mission=printable(mission.name), version=__version__, source=printable(source),
+                               digest=digest, package=name)
+    files[f"{name}/__init__.py"] = _python(INIT.format(doc=docstring(init_doc), mission=repr(mission.name),
+                                                       source=repr(source)), init_doc)
+    files[f"{name}/__main__.py"] = _python(MAIN.format(package=name, prog=repr(f"python -m {name}")))
+    doc["files"] = {path[len(data):]: integrity.digest(content) for path, content in files.items()
+                    if path.startswith(data)}
+    doc["code"] = {f: integrity.digest(files[f"{name}/{f}"]) for f in integrity.CODE_FILES}
+    assert sorted(doc["files"]) == sorted(integrity.DATA_FILES), doc["files"]
+    files[data + integrity.MANIFEST] = (json.dumps(doc, indent=1, sort_keys=True) + "\n").encode("utf-8")
+    dist = re.sub(r"[-_.]+", "-", name).strip("-")
+    files["pyproject.toml"] = PYPROJECT.format(
+        dist=toml_string(dist), version=toml_string(__version__),
+        description=toml_string(f"Controller for the mission {mission.name}, generated by rmc {__version__}"),
+        requirement=toml_string(f"rmc=={__version__}"), package=toml_string(name)).encode("utf-8")
+    files["README.md"] = README.format(
+        package=name, mission=printable(mission.name), version=__version__, source=printable(source),
+        map=printable(mission.workspace.name),
+        robots=printable(", ".join(f"{r.name} ({r.model.name})" for r in mission.robots)),
+        states=len(automaton), transitions=automaton.edges, recovery=", with recovery" if automaton.recovery else "",
+        passes=printable(", ".join(spec.passes))).encode("utf-8")
+    return files
 
 
 def write_package(out: str | Path, mission, spec: Spec, automaton: Automaton, *, options: dict[str, Any],
                   revisions: list[str], stats: dict[str, Any]) -> Path:
     """Write the package for `mission` (the revised `spec` and its strategy) under `out`; returns the
-    project directory."""
+    project directory. The project is built in a fresh temporary folder inside `out`, then moved
+    into place, replacing the package of an earlier compile; a link at the project's path is refused,
+    and so is anything else there that is not a package rmc wrote. PackageWriteError, naming the path,
+    when it cannot be written."""
     name = package_name(mission.name)
-    root = Path(out) / name
-    data = root / name / "data"
-    data.mkdir(parents=True, exist_ok=True)
-    doc = manifest(mission, spec, automaton, options=options, revisions=revisions, stats=stats)
-    assumptions = {"initial": [_assumption(f) for f in spec.env_init],
-                   "safety": [_assumption(f) for f in spec.env_safety]}
-    files = {
-        data / "manifest.json": json.dumps(doc, indent=1, sort_keys=True) + "\n",
-        data / "automaton.json": automaton.dumps(),
-        data / "workspace.json": mission.workspace.dumps(),
-        data / "assumptions.json": json.dumps(assumptions, indent=1, sort_keys=True) + "\n",
-    }
-    fields = {"package": name, "dist": name.replace("_", "-"), "mission": mission.name, "version": __version__,
-              "source": doc["source"]["file"], "digest": doc["source"]["sha256"], "map": mission.workspace.name,
-              "robots": ", ".join(f"{r.name} ({r.model.name})" for r in mission.robots),
-              "states": len(automaton), "transitions": automaton.edges,
-              "recovery": ", with recovery" if automaton.recovery else "", "passes": ", ".join(spec.passes)}
-    files[root / "pyproject.toml"] = PYPROJECT.format(**fields)
-    files[root / "README.md"] = README.format(**fields)
-    files[root / name / "__init__.py"] = INIT.format(**fields)
-    files[root / name / "__main__.py"] = MAIN.format(**fields)
-    for path, text in sorted(files.items()):
-        path.write_text(text, encoding="utf-8")
-    return root
+    files = package_files(mission, spec, automaton, options=options, revisions=revisions, stats=stats)
+    return _install(Path(out), name, files)
+
+
+def _install(out: Path, name: str, files: dict[str, bytes]) -> Path:
+    target = out / name
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise PackageWriteError(f"cannot write the package into `{out}`: it exists and is not a folder "
+                                "(choose another output folder with -o)") from None
+    except OSError as exc:
+        raise PackageWriteError(f"cannot create the output folder `{out}`: {exc.strerror} (choose another output "
+                                "folder with -o, or fix its permissions)") from None
+    _check_target(target)
+    try:
+        staging = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".tmp", dir=out))
+    except OSError as exc:
+        raise PackageWriteError(f"cannot write into the output folder `{out}`: {exc.strerror} (choose another "
+                                "output folder with -o, or fix its permissions)") from None
+    try:
+        fresh = staging / name
+        os.mkdir(fresh)                      # with the usual permissions, not mkdtemp's private ones
+        for rel, content in sorted(files.items()):
+            path = fresh / rel
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with open(path, "xb") as f:
+                f.write(content)
+        _check_target(target)
+        previous = staging / "previous"
+        if os.path.lexists(target):
+            os.rename(target, previous)
+        try:
+            os.rename(fresh, target)
+        except OSError:
+            if os.path.lexists(previous):
+                os.rename(previous, target)
+            raise
+    except OSError as exc:
+        raise PackageWriteError(f"cannot write the package `{target}`: {exc.strerror or exc} (choose another "
+                                "output folder with -o, or fix its permissions)") from None
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return target
+
+
+def _check_target(target: Path) -> None:
+    """Refuse a project path that is a link, not a folder, or a folder that is not a package rmc wrote."""
+    if target.is_symlink():
+        raise PackageWriteError(f"`{target}` is a symbolic link: rmc does not write through links (remove it, "
+                                "or choose another output folder with -o)")
+    if not os.path.lexists(target):
+        return
+    if not target.is_dir():
+        raise PackageWriteError(f"`{target}` exists and is not a folder (remove it, or choose another output "
+                                "folder with -o)")
+    if any(target.iterdir()) and not _is_package(target):
+        raise PackageWriteError(f"`{target}` exists and is not a controller package rmc wrote; rmc replaces only "
+                                "its own packages (remove it, or choose another output folder with -o)")
+
+
+def _is_package(root: Path) -> bool:
+    """Whether a folder holds a project rmc wrote (its pyproject.toml says so; links are not followed)."""
+    path = root / "pyproject.toml"
+    try:
+        info = os.lstat(path)
+        if not stat.S_ISREG(info.st_mode) or info.st_size > 65536:
+            return False
+        return "generated by rmc" in path.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return False

@@ -11,9 +11,14 @@ zlib-compressed little-endian bytes, so a strategy of tens of thousands of state
 
     {"format": "rmc-automaton", "version": 1, "recovery": bool,
      "variables": [{"name": str, "owner": "env" | "sys", "domain": null | [str]}],
-     "states": int, "initial": [int],
+     "states": int, "initial": [int], "goals": int,
      "values": A(u2, states × variables), "goal": A(u2, states),
      "offsets": A(u4, states + 1), "successors": A(u4, edges)}
+
+`goals` is the number of system goals (`goal` < `goals`; 1 when the spec has none). Reading checks
+every field: each array inflates to exactly the size the header implies (and never further), the
+offsets rise from 0 to the number of edges, every index names a state and every code a value of its
+variable; anything else raises `integrity.DataError` naming the field.
 
 >>> a = Automaton((Variable("x", "env"), Variable("y", "sys", ("p", "q"))),
 ...               np.array([[0, 0], [1, 1]]), np.array([0, 0]), np.array([0, 2, 4]),
@@ -34,10 +39,15 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .integrity import (DataError, MAX_ARRAY_BYTES, array, at, boolean, choice, inflate, integer, obj, parse_json,
+                        string, unique)
+
 FORMAT = "rmc-automaton"
 VERSION = 1
 ENV, SYS = "env", "sys"
 _DTYPES = {"values": "<u2", "goal": "<u2", "offsets": "<u4", "successors": "<u4"}
+MAX_CODES = 2**16       # values and goal indices are stored as u2
+MAX_NAME = 1000         # characters of a variable's name or value
 
 
 @dataclass(frozen=True)
@@ -67,8 +77,27 @@ def _pack(a: np.ndarray, dtype: str) -> str:
     return base64.b64encode(zlib.compress(np.ascontiguousarray(a, dtype=dtype).tobytes(), 9)).decode("ascii")
 
 
-def _unpack(text: str, dtype: str) -> np.ndarray:
-    return np.frombuffer(zlib.decompress(base64.b64decode(text)), dtype=dtype).astype(np.int64)
+def _unpack(text: Any, dtype: str, count: int, where: str) -> np.ndarray:
+    """`count` entries of `dtype`, never inflating more than their size."""
+    nbytes = count * np.dtype(dtype).itemsize
+    if nbytes > MAX_ARRAY_BYTES:
+        raise DataError(f"`{where}` would hold {count} entries ({nbytes} bytes), more than this runtime reads "
+                        f"({MAX_ARRAY_BYTES} bytes)")
+    return np.frombuffer(inflate(text, nbytes, where), dtype=dtype).astype(np.int64)
+
+
+def _variable(doc: Any, where: str) -> Variable:
+    obj(doc, where, ("name", "owner", "domain"))
+    name = string(doc["name"], at(where, "name"), MAX_NAME)
+    owner = choice(doc["owner"], at(where, "owner"), (ENV, SYS))
+    domain = doc["domain"]
+    if domain is not None:
+        values = array(domain, at(where, "domain"), max_length=MAX_CODES)
+        if not values:
+            raise DataError(f"`{at(where, 'domain')}` is empty")
+        domain = tuple(string(v, at(at(where, "domain"), i), MAX_NAME) for i, v in enumerate(values))
+        unique(domain, at(where, "domain"))
+    return Variable(name, owner, domain)
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,18 +114,63 @@ class Automaton:
     successors: np.ndarray
     initial: tuple[int, ...]
     recovery: bool = False
+    goals: int | None = None            # the number of system goals; None: one more than the largest index
     inputs: tuple[int, ...] = field(init=False, repr=False)    # indices of the env variables
     outputs: tuple[int, ...] = field(init=False, repr=False)   # indices of the sys variables
     _index: dict[str, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        n = len(self.goal)
-        assert self.values.shape == (n, len(self.variables)), (self.values.shape, n)
-        assert len(self.offsets) == n + 1 and self.offsets[-1] == len(self.successors)
-        assert all(0 <= s < n for s in self.initial)
+        if self.goals is None:
+            object.__setattr__(self, "goals", int(np.max(self.goal)) + 1 if len(self.goal) else 1)
+        self._check()
         object.__setattr__(self, "_index", {v.name: k for k, v in enumerate(self.variables)})
         object.__setattr__(self, "inputs", tuple(k for k, v in enumerate(self.variables) if v.owner == ENV))
         object.__setattr__(self, "outputs", tuple(k for k, v in enumerate(self.variables) if v.owner == SYS))
+
+    def _check(self) -> None:
+        """The arrays fit together (sizes, offsets, indices, codes within their domains)."""
+        n, variables = len(self.goal), self.variables
+        unique([v.name for v in variables], "variables")
+        if n == 0:
+            raise DataError("`states` = 0: the automaton has no state")
+        if self.values.shape != (n, len(variables)):
+            raise DataError(f"`values` has shape {self.values.shape}, not {(n, len(variables))} "
+                            f"({n} states × {len(variables)} variables)")
+        if self.offsets.shape != (n + 1,):
+            raise DataError(f"`offsets` has {len(self.offsets)} entries, not {n + 1} (one more than the states)")
+        if self.offsets[0] != 0:
+            raise DataError(f"`offsets[0]` = {int(self.offsets[0])}, not 0")
+        falls = np.flatnonzero(np.diff(self.offsets) < 0)
+        if len(falls):
+            i = int(falls[0])
+            raise DataError(f"`offsets[{i + 1}]` = {int(self.offsets[i + 1])} is below `offsets[{i}]` = "
+                            f"{int(self.offsets[i])}: offsets must not decrease")
+        if self.offsets[-1] != len(self.successors):
+            raise DataError(f"`offsets[{n}]` = {int(self.offsets[-1])} is not the number of successors "
+                            f"({len(self.successors)})")
+        bad = np.flatnonzero((self.successors < 0) | (self.successors >= n))
+        if len(bad):
+            i = int(bad[0])
+            raise DataError(f"`successors[{i}]` = {int(self.successors[i])} is not a state (the automaton has {n})")
+        if not self.initial:
+            raise DataError("`initial` is empty: the automaton has no initial state")
+        for i, s in enumerate(self.initial):
+            integer(s, f"initial[{i}]", 0, n, f"is not a state (the automaton has {n})")
+        goals = integer(self.goals, "goals", 1, MAX_CODES + 1)
+        bad = np.flatnonzero((self.goal < 0) | (self.goal >= goals))
+        if len(bad):
+            i = int(bad[0])
+            raise DataError(f"`goal[{i}]` = {int(self.goal[i])} is not a goal index (the automaton has {goals} "
+                            f"goal{'s' if goals > 1 else ''})")
+        for k, v in enumerate(variables):
+            size = 2 if v.domain is None else len(v.domain)
+            column = self.values[:, k]
+            bad = np.flatnonzero((column < 0) | (column >= size))
+            if len(bad):
+                s = int(bad[0])
+                kind = "Boolean (0 or 1)" if v.domain is None else f"of {size} values"
+                raise DataError(f"`values` has code {int(column[s])} for variable `{v.name}` in state {s}, "
+                                f"which is {kind}")
 
     def __len__(self) -> int:
         return len(self.goal)
@@ -149,7 +223,7 @@ class Automaton:
         if not isinstance(other, Automaton):
             return NotImplemented
         return (self.variables == other.variables and self.initial == other.initial
-                and self.recovery == other.recovery
+                and self.recovery == other.recovery and self.goals == other.goals
                 and all(np.array_equal(getattr(self, k), getattr(other, k)) for k in _DTYPES))
 
     __hash__ = None  # type: ignore[assignment]
@@ -159,7 +233,7 @@ class Automaton:
     def to_json(self) -> dict[str, Any]:
         doc: dict[str, Any] = {
             "format": FORMAT, "version": VERSION, "recovery": self.recovery, "states": len(self),
-            "initial": list(self.initial),
+            "initial": list(self.initial), "goals": self.goals,
             "variables": [{"name": v.name, "owner": v.owner, "domain": None if v.domain is None else list(v.domain)}
                           for v in self.variables],
         }
@@ -168,20 +242,35 @@ class Automaton:
         return doc
 
     @classmethod
-    def from_json(cls, doc: Mapping[str, Any]) -> Automaton:
-        if doc.get("format") != FORMAT or doc.get("version") != VERSION:
-            raise ValueError(f"not an {FORMAT} version {VERSION} document")
-        variables = tuple(Variable(v["name"], v["owner"], None if v["domain"] is None else tuple(v["domain"]))
-                          for v in doc["variables"])
-        arrays = {key: _unpack(doc[key], dtype) for key, dtype in _DTYPES.items()}
-        arrays["values"] = arrays["values"].reshape(int(doc["states"]), len(variables))
-        return cls(variables, initial=tuple(int(s) for s in doc["initial"]), recovery=bool(doc["recovery"]),
-                   **arrays)
+    def from_json(cls, doc: Any) -> Automaton:
+        """The automaton of a document, every field checked (`integrity.DataError` names the first
+        that is wrong); arrays are inflated only up to the size `states` and `offsets` imply."""
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
+            raise DataError(f"not an {FORMAT} version {VERSION} document")
+        obj(doc, "", ("format", "version", "recovery", "variables", "states", "initial", "goals", *_DTYPES))
+        variables = tuple(_variable(v, f"variables[{i}]")
+                          for i, v in enumerate(array(doc["variables"], "variables", max_length=MAX_CODES)))
+        unique([v.name for v in variables], "variables")
+        n = integer(doc["states"], "states", 1, MAX_ARRAY_BYTES // 2,
+                    f"is not a number of states this runtime reads (1 to {MAX_ARRAY_BYTES // 2 - 1})")
+        initial = tuple(integer(s, f"initial[{i}]", 0, n, f"is not a state (the automaton has {n})")
+                        for i, s in enumerate(array(doc["initial"], "initial")))
+        offsets = _unpack(doc["offsets"], _DTYPES["offsets"], n + 1, "offsets")
+        edges = int(offsets[-1])
+        if offsets[0] != 0 or np.any(np.diff(offsets) < 0):
+            edges = 0       # reported by the checks of the constructor, before successors are read
+        arrays = {"values": _unpack(doc["values"], _DTYPES["values"], n * len(variables), "values"),
+                  "goal": _unpack(doc["goal"], _DTYPES["goal"], n, "goal"), "offsets": offsets,
+                  "successors": _unpack(doc["successors"], _DTYPES["successors"], edges, "successors")
+                  if edges else np.zeros(0, dtype=np.int64)}
+        arrays["values"] = arrays["values"].reshape(n, len(variables))
+        return cls(variables, initial=initial, recovery=boolean(doc["recovery"], "recovery"),
+                   goals=integer(doc["goals"], "goals", 1, MAX_CODES + 1), **arrays)
 
     def dumps(self) -> str:
         """Deterministic JSON text (sorted keys, one trailing newline)."""
         return json.dumps(self.to_json(), sort_keys=True, separators=(",", ":")) + "\n"
 
     @classmethod
-    def loads(cls, text: str) -> Automaton:
-        return cls.from_json(json.loads(text))
+    def loads(cls, text: str | bytes) -> Automaton:
+        return cls.from_json(parse_json(text.encode() if isinstance(text, str) else text))

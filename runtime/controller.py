@@ -16,31 +16,39 @@ controller reports the violation and carries on from a state of the strategy tha
 observation (preferring one that pursues the same goal; every state of the strategy is winning), or
 keeps its state when there is none; a deadlock it cannot answer (a red transition of Fig. 3a) is
 reported as unanswered and the robot keeps trying. Nothing here imports the compiler.
+
+An observation is checked whole before any of it is used (`Controller.validate`): a bad value is a
+ControllerError naming the robot and the field, never a planner fed NaN. A robot whose centre leaves
+every region is reported once per excursion (a `Violation`) and stopped; while any robot is outside,
+the strategy holds its state (it cannot be told where that robot is) and the others go on toward the
+targets it gave them.
 """
 
 from __future__ import annotations
 
-import json
+import difflib
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from ..stdlib import RobotModel
-from . import geometry, navigable
+from . import geometry, integrity, models, navigable
 from .agents import Agent
 from .automaton import Automaton
 from .deadlock import DeadlockSensor, Detection, SensingSettings
+from .integrity import DataError
 from .models import State
-from .monitor import Assumption, Monitor
-from .planner import LocalPlanner, Settings
+from .monitor import Assumption, Monitor, assumptions_from_json
+from .planner import BRAKING, LocalPlanner, Settings
 from .waypoints import Waypoints
 from .workspace import Workspace
 
 FORMAT = "rmc-controller"
-VERSION = 1
+VERSION = 2
 STUTTER_PERIOD = 0.2     # s between discrete steps while the inputs do not change
 HYSTERESIS = 0.05        # m a robot's centre must be inside a new region before it counts as there
 
@@ -82,21 +90,30 @@ class Package:
 
     @classmethod
     def load(cls, path: str | Path) -> Package:
-        """Read a package given as its data directory, its import package or its project folder."""
+        """Read a package given as its data directory, its import package or its project folder.
+
+        Every data file is checked against its sha256 in the manifest before any is read, then
+        every field of every file (`rmc.runtime.integrity`); any failure is a ControllerError naming
+        the file and the field. The tables of the robots' models are registered (`models`)."""
         data = data_directory(path)
-        manifest = json.loads((data / "manifest.json").read_text(encoding="utf-8"))
-        if manifest.get("format") != FORMAT or manifest.get("version") != VERSION:
-            raise ControllerError(f"{data}: not an {FORMAT} version {VERSION} package")
-        automaton = Automaton.loads((data / "automaton.json").read_text(encoding="utf-8"))
-        workspace = Workspace.loads((data / "workspace.json").read_text(encoding="utf-8"))
-        doc = json.loads((data / "assumptions.json").read_text(encoding="utf-8"))
-        monitor = Monitor([Assumption.from_json(a) for a in doc["safety"]],
-                          [Assumption.from_json(a) for a in doc["initial"]])
+        manifest = _checked(data / integrity.MANIFEST, lambda: read_manifest(data))
+        files = {name: _checked(data / name, lambda: integrity.read_listed(data, name, manifest))
+                 for name in integrity.DATA_FILES}
+        automaton = _checked(data / "automaton.json", lambda: Automaton.loads(files["automaton.json"]))
+        workspace = _checked(data / "workspace.json", lambda: Workspace.loads(files["workspace.json"]))
+        variables = {v.name: (v.owner, v.domain) for v in automaton.variables}
+        safety, initial = _checked(data / "assumptions.json", lambda: assumptions_from_json(
+            integrity.parse_json(files["assumptions.json"]), variables))
+        _checked(data / integrity.MANIFEST, lambda: integrity.check_manifest(
+            manifest, automaton, workspace, integrity.digest(files["workspace.json"])))
         robots = tuple(RobotSpec(
             r["name"], RobotModel(**r["model"]), r["start"], r["region"], r["target"], r["blocked"],
             tuple(r["memory"]), tuple((s, v) for s, v in r["sensors"]),
             tuple((a, on, done) for a, on, done in r["actions"])) for r in manifest["robots"])
-        return cls(manifest, automaton, workspace, monitor, robots,
+        tables = _checked(data / "models.json", lambda: models.load_package_models(
+            integrity.parse_json(files["models.json"]), [r.model for r in robots]))
+        _checked(data / "models.json", lambda: models.register_tables(tables))
+        return cls(manifest, automaton, workspace, Monitor(safety, initial), robots,
                    tuple((a, b, x) for a, b, x in manifest["pairs"]),
                    tuple((s, v) for s, v in manifest["sensors"]),
                    Settings(**manifest["planner"]), SensingSettings(**manifest["sensing"]))
@@ -116,6 +133,30 @@ def data_directory(path: str | Path) -> Path:
             return candidate
     raise ControllerError(f"`{p}` is not a controller package (no data/manifest.json); "
                           "make one with `rmc compile MISSION.rml -o DIR`")
+
+
+def _checked(path: Path, read: Callable[[], Any]) -> Any:
+    """`read()`, whose failures on what a package carries become a ControllerError naming the file."""
+    try:
+        return read()
+    except (ValueError, TypeError, KeyError, IndexError) as exc:     # DataError is a ValueError
+        detail = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+        raise ControllerError(f"{path}: {detail}") from None
+
+
+def read_manifest(data: Path) -> dict[str, Any]:
+    """The manifest in a package's data directory, of this format and version; its other fields
+    are not checked yet (`integrity.DataError` otherwise)."""
+    try:
+        doc = integrity.parse_json(integrity.read_bytes(data / integrity.MANIFEST))
+    except OSError as exc:
+        raise DataError(f"the file cannot be read ({exc.strerror})") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise DataError(f"not an {FORMAT} package")
+    if doc.get("version") != VERSION:
+        raise DataError(f"`version` = {integrity.show(doc.get('version'))}: this runtime reads {FORMAT} version "
+                        f"{VERSION} packages (compile the mission again with this rmc)")
+    return doc
 
 
 # ------------------------------------------------------------------------------ observations
@@ -146,6 +187,93 @@ class Observation:
     robots: Mapping[str, RobotObservation]
     obstacles: Sequence[Agent] = ()
     sensors: Mapping[str, bool] = field(default_factory=dict)
+
+
+# An observation is checked whole before anything of it is used (`Controller.validate`): one robot's
+# bad value must not reach the planners of the others. The checks are a few comparisons per number and
+# per name (one per numpy array), so that they cost little next to a planning step.
+
+def _plain(x: object) -> str:
+    """A value as the user wrote it (numpy scalars shown as the Python value they hold), cut short."""
+    text = repr(x.item()) if isinstance(x, np.generic) else repr(x)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_bool(x: object) -> bool:
+    return type(x) is bool or isinstance(x, np.bool_)
+
+
+LIMIT = 1e6   # m, m/s, m/s²: beyond it a value is a measuring fault, not a state (and squares stay far from overflow)
+
+
+def _real(what: str, x: object, limit: float = math.inf) -> float:
+    """`x` as a float if it is a finite real number (not a bool, not a string) of magnitude at most `limit`."""
+    t = type(x)
+    if not (t is float or t is int) and (isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real)):
+        raise ControllerError(f"{what} = {_plain(x)} is not a real number")
+    try:
+        value = float(x)
+    except OverflowError:             # an int beyond the range of floats
+        value = math.inf
+    if not math.isfinite(value):
+        raise ControllerError(f"{what} = {_plain(x)} is not finite")
+    if abs(value) > limit:
+        raise ControllerError(f"{what} = {_plain(x)} is out of range (beyond ±{limit:.0e})".replace("e+0", "e"))
+    return value
+
+
+def _vector(what: str, v: object, dimension: int, map_name: str) -> None:
+    """`v` is `dimension` finite real numbers (a tuple, a list or a one-dimensional numpy array)."""
+    if isinstance(v, np.ndarray):
+        if v.shape != (dimension,):
+            raise ControllerError(f"{what} has shape {v.shape}; map `{map_name}` is {dimension}D: give "
+                                  f"{dimension} numbers")
+        if v.dtype.kind in "iuf":
+            bad = ~(np.abs(v) <= LIMIT)
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                _real(f"{what}[{i}]", v[i], LIMIT)
+            return
+    elif not isinstance(v, (tuple, list)):
+        raise ControllerError(f"{what} = {_plain(v)} is not a sequence of {dimension} numbers")
+    if len(v) != dimension:
+        raise ControllerError(f"{what} = {_plain(v)} has {len(v)} value{'s' if len(v) != 1 else ''}; "
+                              f"map `{map_name}` is {dimension}D: give {dimension} numbers")
+    for i, x in enumerate(v):
+        _real(f"{what}[{i}]", x, LIMIT)
+
+
+def _choices(name: object, known: Sequence[str], kind: str) -> str:
+    """`(did you mean 'x'? <kind>: a, b)` for an unknown name."""
+    close = difflib.get_close_matches(name, known, n=1) if isinstance(name, str) else []
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    return f" ({hint}{kind}: {', '.join(known)})" if known else f" (there are no {kind})"
+
+
+def _flags(where: str, attr: str, flags: object, known: Sequence[str], kind: str, kinds: str) -> None:
+    """`flags` maps names among `known` to bools (Python's or numpy's; nothing else counts as one)."""
+    if not isinstance(flags, Mapping):
+        raise ControllerError(f"{where}{attr} = {_plain(flags)} is not a mapping of names to bools")
+    for name, value in flags.items():
+        if name not in known:
+            raise ControllerError(f"{where}unknown {kind} {_plain(name)} in {attr}{_choices(name, known, kinds)}")
+        if not _is_bool(value):
+            raise ControllerError(f"{where}{attr}[{_plain(name)}] = {_plain(value)} is not a bool")
+
+
+def _obstacle(what: str, o: object, dimension: int, map_name: str) -> None:
+    if not isinstance(o, Agent):
+        raise ControllerError(f"{what} = {_plain(o)} is not an Agent (rmc.runtime.agents.Agent)")
+    _vector(f"{what}.position", o.position, dimension, map_name)
+    _vector(f"{what}.velocity", o.velocity, dimension, map_name)
+    if _real(f"{what}.radius", o.radius, LIMIT) <= 0:
+        raise ControllerError(f"{what}.radius = {_plain(o.radius)} is not positive")
+    for name in ("height", "epsilon"):
+        value = getattr(o, name)
+        if _real(f"{what}.{name}", value, LIMIT) < 0:
+            raise ControllerError(f"{what}.{name} = {_plain(value)} is negative")
+    if not _is_bool(o.cooperative):
+        raise ControllerError(f"{what}.cooperative = {_plain(o.cooperative)} is not a bool")
 
 
 @dataclass(frozen=True, eq=False)
@@ -241,6 +369,10 @@ class Controller:
         self.events: list[DeadlockEvent] = []
         self._open: dict[tuple[str, ...], DeadlockEvent] = {}   # the last event of each robot set
         self.violations: list[Violation] = []
+        self.time: float | None = None               # of the last observation taken
+        self.outside: set[str] = set()               # robots now outside every region
+        self._names = {r.name: (tuple(s for s, _v in r.sensors), tuple(x for x, _on, _d in r.actions))
+                       for r in pkg.robots}
 
     # ---------------------------------------------------------------------------- helpers
 
@@ -256,18 +388,21 @@ class Controller:
         a = self.automaton
         return {a.variables[k].name: a.variables[k].value(a.values[self.state, k]) for k in a.outputs}
 
-    def _sense_region(self, robot: RobotSpec, position: Sequence[float]) -> str:
+    def _sense_region(self, robot: RobotSpec, position: Sequence[float]) -> str | None:
         """The region a robot is in: where its centre is, once it is `HYSTERESIS` deep in it (or a
         quarter of the region's depth, for thin regions), so that a robot on a boundary does not
-        flicker between two regions."""
+        flicker between two regions. None when its centre is in no region (after the first step;
+        at the first step that is an error: the controller cannot start)."""
         seen = self.workspace.locate(position)
         current = self.regions.get(robot.name)
         if current is None:
             if seen is None:
-                raise ControllerError(f"robot {robot.name} at {tuple(round(float(x), 3) for x in position)} "
+                raise ControllerError(f"robot {robot.name} at {_point(position)} "
                                       f"is in no region of map `{self.workspace.name}`")
             return seen
-        if seen is None or seen == current:
+        if seen is None:
+            return None           # outside every region: `_excursions`
+        if seen == current:
             return current
         depth = float(geometry.boundary_distances(self.workspace.region(seen).shape, position)[0])
         return seen if depth >= min(HYSTERESIS, 0.25 * self.waypoints.depth_of(seen)) else current
@@ -292,6 +427,20 @@ class Controller:
             values[detection.input] = True
         return values
 
+    def _excursions(self, obs: Observation, seen: Mapping[str, str | None]) -> tuple[Violation, ...]:
+        """Robots that left every region at this step (each excursion reported once, when it begins);
+        `outside` becomes the robots now outside."""
+        new = []
+        for r in self.robots:
+            if seen[r] is not None:
+                self.outside.discard(r)
+            elif r not in self.outside:
+                self.outside.add(r)
+                new.append(Violation(obs.time, f"{r} is outside every region of map `{self.workspace.name}` at "
+                                     f"{_point(obs.robots[r].position)}", "region sensing", False))
+        self.violations.extend(new)
+        return tuple(new)
+
     def _report(self, time: float, broken: list[Assumption], answered: bool) -> tuple[Violation, ...]:
         """Violations that begin at this step (an assumption broken again and again counts once)."""
         texts = {a.text for a in broken}
@@ -302,15 +451,76 @@ class Controller:
 
     # ---------------------------------------------------------------------------- stepping
 
-    def step(self, obs: Observation) -> Commands:
-        pkg, a = self.package, self.automaton
-        missing = [r for r in self.robots if r not in obs.robots]
+    def validate(self, obs: Observation) -> None:
+        """Raise ControllerError, naming the robot (or obstacle) and the field, unless `obs` is one this
+        controller can take: every robot of the mission and no other, positions and velocities (and
+        accelerations, when given) of the map's dimension in finite real numbers, finite headings,
+        sensors and action completions of known names given as bools, obstacles as `Agent`s with
+        finite values and a positive radius, and a finite time no earlier than the last observation's
+        (the same time again is allowed). Changes nothing."""
+        if not isinstance(obs, Observation):
+            raise ControllerError(f"observation: expected an Observation, not {type(obs).__name__}")
+        n, map_name = self.workspace.dimension, self.workspace.name
+        time = _real("observation: time", obs.time)
+        if self.time is not None and time < self.time:
+            raise ControllerError(f"observation: time = {_plain(obs.time)} is before the last observation's "
+                                  f"{self.time!r}: time must not go back")
+        robots = obs.robots
+        if not isinstance(robots, Mapping):
+            raise ControllerError(f"observation: robots = {_plain(robots)} is not a mapping of robot names to "
+                                  "RobotObservation")
+        missing = [r for r in self.robots if r not in robots]
         if missing:
-            raise ControllerError("the observation has no state for robot" + ("s " if len(missing) > 1 else " ")
+            raise ControllerError("observation: no state for robot" + ("s " if len(missing) > 1 else " ")
                                   + ", ".join(missing))
-        regions = {r.name: self._sense_region(r, obs.robots[r.name].position) for r in pkg.robots}
+        if len(robots) != len(self.robots):
+            extra = next(r for r in robots if r not in self._names)
+            raise ControllerError(f"observation: unknown robot {_plain(extra)}"
+                                  + _choices(extra, self.robots, "robots of this mission"))
+        for name in self.robots:
+            o = robots[name]
+            what = f"observation: robot {name}"
+            if not isinstance(o, RobotObservation):
+                raise ControllerError(f"{what}: expected a RobotObservation, not {type(o).__name__}")
+            _vector(f"{what}: position", o.position, n, map_name)
+            _vector(f"{what}: velocity", o.velocity, n, map_name)
+            _real(f"{what}: heading", o.heading)
+            if o.acceleration is not None:
+                _vector(f"{what}: acceleration", o.acceleration, n, map_name)
+            sensors, actions = self._names[name]
+            _flags(f"{what}: ", "sensors", o.sensors, sensors, "sensor", f"sensors of {name}")
+            _flags(f"{what}: ", "done", o.done, actions, "action", f"actions of {name}")
+        _flags("observation: ", "sensors", obs.sensors, tuple(s for s, _v in self.package.sensors), "global sensor",
+               "global sensors")
+        if isinstance(obs.obstacles, (str, bytes, Mapping)) or not isinstance(obs.obstacles, Sequence):
+            raise ControllerError(f"observation: obstacles is a {type(obs.obstacles).__name__}, not a sequence of "
+                                  "Agents")
+        for i, x in enumerate(obs.obstacles):
+            label = getattr(x, "name", "")
+            _obstacle(f"observation: obstacles[{i}]" + (f" ({label!r})" if label else ""), x, n, map_name)
+
+    def step(self, obs: Observation) -> Commands:
+        """Take one observation (checked first by `validate`: nothing of a rejected one is used) and
+        answer every robot's command."""
+        self.validate(obs)
+        self.time = float(obs.time)
+        pkg, a = self.package, self.automaton
+        seen = {r.name: self._sense_region(r, obs.robots[r.name].position) for r in pkg.robots}
+        excursions = self._excursions(obs, seen)
+        regions = {r: s if s is not None else self.regions[r] for r, s in seen.items()}
+        moved = {r for r in self.robots if r in self.regions and regions[r] != self.regions[r]}
+        if moved:       # a deadlock of a robot that changed region is over
+            self._open = {k: e for k, e in self._open.items() if not moved & set(k)}
         out = self.outputs()
         detection = None
+        if self.outside:
+            # the strategy cannot be told where an outside robot is: hold its state (no discrete step,
+            # no deadlock sensing, whose dwell timers start again once every robot is back) and keep
+            # that robot's last region
+            for r in self.robots:
+                self.sensor.reset(r)
+            self.regions = regions
+            return Commands(obs.time, self._plan(obs, regions), self.state, False, None, excursions)
         if self.state is not None:
             speeds = {r: float(np.linalg.norm(obs.robots[r].velocity)) for r in self.robots}
             positions = {r: obs.robots[r].position for r in self.robots}
@@ -353,9 +563,6 @@ class Controller:
         if stepped:
             self._last_step = obs.time
             self.inputs = inputs
-        moved = {r for r in self.robots if r in self.regions and regions[r] != self.regions[r]}
-        if moved:
-            self._open = {k: e for k, e in self._open.items() if not moved & set(k)}
         self.regions = regions
         return Commands(obs.time, self._plan(obs, regions), self.state, stepped, event, violations)
 
@@ -383,9 +590,13 @@ class Controller:
                      True, name)
 
     def _plan(self, obs: Observation, regions: Mapping[str, str]) -> dict[str, RobotCommand]:
+        """Every robot's command. A robot outside every region is stopped (zero reference velocity,
+        status braking); the others avoid it as an obstacle that does not cooperate."""
         out = self.outputs()
         pkg = self.package
         agents = {r: self._agent(r, obs.robots[r]) for r in self.robots}
+        for r in self.outside:
+            agents[r] = replace(agents[r], cooperative=False)
         cooperative = [o for o in obs.obstacles if o.cooperative]
         others = [o for o in obs.obstacles if not o.cooperative]
         commands = {}
@@ -394,6 +605,11 @@ class Controller:
             planner = self.planners[r.name]
             region, target = regions[r.name], out[r.target]
             p = np.asarray(o.position, dtype=float)
+            actions = tuple(name for name, on, _done in r.actions if out[on])
+            if r.name in self.outside:
+                commands[r.name] = RobotCommand(np.zeros(p.size), region, target, p, actions, BRAKING,
+                                                f"stopped: outside every region of map `{self.workspace.name}`")
+                continue
             aim = self.waypoints.aim(region, target, p)
             reach = planner.dilated_radius if p.size == 2 else math.hypot(planner.dilated_radius,
                                                                            planner.dilated_half_height)
@@ -404,7 +620,6 @@ class Controller:
             room = _stopping_distance(planner, o.velocity)
             obstacles = [replace(x, radius=x.radius + room) for x in others]
             cmd = planner.step(o.state, aim, neighbours, obstacles, static=static)
-            actions = tuple(name for name, on, _done in r.actions if out[on])
             commands[r.name] = RobotCommand(cmd.velocity, region, target, aim, actions, cmd.status, cmd.reason,
                                             cmd.timing.get("total_ms", 0.0))
         return commands
@@ -439,3 +654,7 @@ def _stopping_distance(planner: LocalPlanner, velocity: Sequence[float]) -> floa
 
 def _show(values: Mapping[str, Any]) -> str:
     return "{" + ", ".join(f"{k}={v}" for k, v in sorted(values.items())) + "}"
+
+
+def _point(position: Sequence[float]) -> str:
+    return "(" + ", ".join(f"{round(float(x), 3):g}" for x in position) + ")"

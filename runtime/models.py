@@ -30,6 +30,13 @@ Every motion set is also intersected with the speed limit ‖u‖ ≤ v_max (an 
 polyhedron). Tables are stored in `data/tracking_errors.json` (rounded up to 0.1 mm, base64 of uint16)
 and rebuilt by `python -m rmc.runtime.models`. Between grid points the sets rely on γ being monotone
 along each axis of the grid; the guarantee tests check the sets against simulations of f.
+
+The closed loop, and so γ, depends on a model's `Dynamics` only: its controller, its speed and
+acceleration limits and, for unicycles, the turn rate of the standard model it was adjusted from
+(`model M is a BASE with ...`); not on its name, radius or height. Tables are looked up by dynamics:
+a model that changes only the size of its base uses the stored table of the base, one that changes
+its limits gets its own, which a controller package carries (`data/models.json`, `package_models`)
+and registers when it is loaded (`register_tables`); any other is built once per process.
 """
 
 from __future__ import annotations
@@ -37,26 +44,30 @@ from __future__ import annotations
 import base64
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable
 
 import numpy as np
 
 from ..stdlib import RobotModel, models
+from .integrity import DataError, array, at, choice, number, obj
 
 DT = 0.02                 # control period of every low-level controller (s)
 HORIZON = 6.0             # γ is the maximum over this long (all controllers settle well before)
 UNIT = 1e-4               # table resolution (m); values are rounded up
 DATA = Path(__file__).resolve().parent / "data" / "tracking_errors.json"
+TABLES_FORMAT = "rmc-tracking-errors"
+PACKAGE_FORMAT = "rmc-models"
 
 CONTROLLERS: dict[str, dict[str, float]] = {
     "lqr_double_integrator": {"q_p": 4.0, "q_v": 1.0, "r": 1.0},
     "lqr_unicycle": {"q_p": 4.0, "q_v": 1.0, "q_y": 4.0, "q_th": 1.0, "r": 1.0},
     "quadrotor_position": {"q_p": 4.0, "q_v": 1.0, "q_a": 0.0, "r": 1.0, "tau_h": 0.15, "tau_v": 0.08},
 }
-TURN_RATE = {"differential_drive": 2.5, "humanoid": 0.8}      # ω_max (rad/s)
+TURN_RATE = {"differential_drive": 2.5, "humanoid": 0.8}      # ω_max (rad/s) of the standard unicycles
+DEFAULT_TURN_RATE = 1.0                                       # of a unicycle adjusted from no standard model
 
 
 def load_models() -> dict[str, RobotModel]:
@@ -69,6 +80,46 @@ def model(name: str) -> RobotModel:
         return models()[name]
     except KeyError:
         raise KeyError(f"no robot model `{name}` (known: {', '.join(sorted(models()))})") from None
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """What a model's closed loop f and its tracking-error table depend on. `turn_rate` (ω_max, rad/s)
+    is None for controllers without one."""
+
+    controller: str
+    max_speed: float
+    max_acceleration: float
+    turn_rate: float | None = None
+
+
+def base_model(m: RobotModel) -> RobotModel | None:
+    """The standard model `m` is, or was adjusted from (`RobotModel.adjusted`, also repeatedly); None
+    when neither."""
+    stock = load_models()
+    if stock.get(m.name) == m:
+        return m
+    for s in stock.values():
+        if (s.controller, s.dimension) == (m.controller, m.dimension) and \
+                m.description.startswith(s.description + " (adjusted as "):
+            return s
+    return None
+
+
+@lru_cache(maxsize=256)
+def dynamics(m: RobotModel) -> Dynamics:
+    """The dynamics of a model: its limits and, for a unicycle, its base's turn rate.
+
+    >>> dynamics(model("humanoid").adjusted("tall", radius=0.3)) == dynamics(model("humanoid"))
+    True
+    >>> dynamics(model("humanoid").adjusted("quick", max_speed=0.2)).max_speed
+    0.2
+    """
+    turn = None
+    if m.controller == "lqr_unicycle":
+        base = base_model(m)
+        turn = TURN_RATE.get(base.name, DEFAULT_TURN_RATE) if base is not None else DEFAULT_TURN_RATE
+    return Dynamics(m.controller, float(m.max_speed), float(m.max_acceleration), turn)
 
 
 @dataclass(frozen=True)
@@ -91,7 +142,7 @@ def _di_gains(q_p: float, q_v: float, r: float) -> tuple[float, float]:
 
 
 @lru_cache(maxsize=8)
-def _quad_gains(name: str, axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _quad_gains(axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """LQR gain K of (e, ė, a) with ȧ = (a_cmd − a)/τ, and the exact discretization (Ad, Bd)."""
     from scipy.linalg import expm, solve_continuous_are
 
@@ -119,7 +170,7 @@ def simulate(m: RobotModel, z: State, u: Any, duration: float = HORIZON) -> np.n
     elif m.controller == "lqr_unicycle":
         v0 = float(np.linalg.norm(z.velocity))
         R = _rot(z.heading)
-        e = _sim_unicycle(m, np.array([v0]), (R.T @ u)[None], steps)[0] @ R.T
+        e = _sim_unicycle(dynamics(m), np.array([v0]), (R.T @ u)[None], steps)[0] @ R.T
     elif m.controller == "quadrotor_position":
         a0 = np.zeros(3) if z.acceleration is None else np.asarray(z.acceleration, dtype=float)
         dv = np.asarray(z.velocity, dtype=float) - u
@@ -136,7 +187,7 @@ def _rot(th: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def _sim_di(m: RobotModel, dv: np.ndarray, steps: int, final: list | None = None) -> np.ndarray:
+def _sim_di(m: RobotModel | Dynamics, dv: np.ndarray, steps: int, final: list | None = None) -> np.ndarray:
     """Tracking errors (B, steps+1, n) of the LQR double integrator from e = 0, ė = dv."""
     kp, kv = _di_gains(**CONTROLLERS["lqr_double_integrator"])
     e = np.zeros_like(dv)
@@ -154,7 +205,7 @@ def _sim_di(m: RobotModel, dv: np.ndarray, steps: int, final: list | None = None
     return np.stack(out, axis=1)
 
 
-def _sim_unicycle(m: RobotModel, v0: np.ndarray, ub: np.ndarray, steps: int,
+def _sim_unicycle(m: Dynamics, v0: np.ndarray, ub: np.ndarray, steps: int,
                   final: list | None = None) -> np.ndarray:
     """Errors (B, steps+1, 2) in the initial body frame; robot at the origin heading +x, speed v0,
     reference u_b·t (body frame). Integration: exact arcs for the held (a, ω) are approximated by
@@ -162,7 +213,7 @@ def _sim_unicycle(m: RobotModel, v0: np.ndarray, ub: np.ndarray, steps: int,
     c = CONTROLLERS["lqr_unicycle"]
     k1, k2 = _di_gains(c["q_p"], c["q_v"], c["r"])
     ky = math.sqrt(c["q_y"] / c["r"])
-    wmax = TURN_RATE.get(m.name, 1.0)
+    wmax = m.turn_rate
     s = np.linalg.norm(ub, axis=1)
     thr = np.where(s > 1e-9, np.arctan2(ub[:, 1], ub[:, 0]), 0.0)
     kth = np.sqrt(c["q_th"] / c["r"] + 2 * s * ky)
@@ -196,10 +247,10 @@ def _sim_unicycle(m: RobotModel, v0: np.ndarray, ub: np.ndarray, steps: int,
     return np.stack(out, axis=1)
 
 
-def _sim_quad(m: RobotModel, axis: str, dv: np.ndarray, a0: np.ndarray, steps: int,
+def _sim_quad(m: RobotModel | Dynamics, axis: str, dv: np.ndarray, a0: np.ndarray, steps: int,
               final: list | None = None) -> np.ndarray:
     """Errors (B, steps+1) of one quadrotor axis from e = 0, ė = dv, a = a0."""
-    K, Ad, Bd = _quad_gains(m.name, axis)
+    K, Ad, Bd = _quad_gains(axis)
     lim = m.max_acceleration / math.sqrt(2) if axis == "h" else m.max_acceleration
     X = np.column_stack([np.zeros_like(dv), dv, a0])
     out = [X[:, 0].copy()]
@@ -227,7 +278,7 @@ def advance(m: RobotModel, z: State, u: Any, duration: float) -> tuple[State, np
     if m.controller == "lqr_unicycle":
         v0 = float(np.linalg.norm(z.velocity))
         R = _rot(z.heading)
-        e = _sim_unicycle(m, np.array([v0]), (R.T @ u)[None], steps, fin)[0] @ R.T
+        e = _sim_unicycle(dynamics(m), np.array([v0]), (R.T @ u)[None], steps, fin)[0] @ R.T
         P = p0 + u * t + e
         th = z.heading + float(fin[0][0][0])
         v = float(fin[0][1][0])
@@ -252,31 +303,41 @@ def tracking_error(m: RobotModel, z: State, u: Any, duration: float = HORIZON) -
 
 # ------------------------------------------------------------------------------- tables
 
-def _grids(m: RobotModel) -> dict[str, np.ndarray]:
-    v = m.max_speed
-    if m.controller == "lqr_double_integrator":
+def _grids(d: Dynamics) -> dict[str, np.ndarray]:
+    v = d.max_speed
+    if d.controller == "lqr_double_integrator":
         return {"dv": np.linspace(0.0, 2 * v, 81)}
-    if m.controller == "lqr_unicycle":
+    if d.controller == "lqr_unicycle":
         return {"v0": np.linspace(0.0, v, 6), "u": np.linspace(-v, v, 33)}
-    return {"dv": np.linspace(-2 * v, 2 * v, 121), "a0": np.linspace(-m.max_acceleration, m.max_acceleration, 49)}
+    return {"dv": np.linspace(-2 * v, 2 * v, 121), "a0": np.linspace(-d.max_acceleration, d.max_acceleration, 49)}
 
 
-def build_table(m: RobotModel) -> dict[str, np.ndarray]:
+def _gamma_shapes(d: Dynamics) -> dict[str, tuple[int, ...]]:
+    g = _grids(d)
+    if d.controller == "lqr_double_integrator":
+        return {"gamma": (len(g["dv"]),)}
+    if d.controller == "lqr_unicycle":
+        return {"gamma": (len(g["v0"]), len(g["u"]), len(g["u"]))}
+    return {"gamma_h": (len(g["dv"]), len(g["a0"])), "gamma_v": (len(g["dv"]), len(g["a0"]))}
+
+
+def build_table(m: RobotModel | Dynamics) -> dict[str, np.ndarray]:
     """γ on the model's grid (see the module docstring for the grid's coordinates)."""
+    d = m if isinstance(m, Dynamics) else dynamics(m)
     steps = int(round(HORIZON / DT))
-    g = _grids(m)
-    if m.controller == "lqr_double_integrator":
+    g = _grids(d)
+    if d.controller == "lqr_double_integrator":
         dv = np.column_stack([g["dv"], np.zeros_like(g["dv"])])
-        E = _sim_di(m, dv, steps)
+        E = _sim_di(d, dv, steps)
         return {**g, "gamma": np.linalg.norm(E, axis=2).max(axis=1)}
-    if m.controller == "lqr_unicycle":
+    if d.controller == "lqr_unicycle":
         V0, UX, UY = np.meshgrid(g["v0"], g["u"], g["u"], indexing="ij")
-        E = _sim_unicycle(m, V0.ravel(), np.column_stack([UX.ravel(), UY.ravel()]), steps)
+        E = _sim_unicycle(d, V0.ravel(), np.column_stack([UX.ravel(), UY.ravel()]), steps)
         return {**g, "gamma": np.linalg.norm(E, axis=2).max(axis=1).reshape(V0.shape)}
     out = dict(g)
     DV, A0 = np.meshgrid(g["dv"], g["a0"], indexing="ij")
     for axis in ("h", "v"):
-        E = _sim_quad(m, axis, DV.ravel(), A0.ravel(), steps)
+        E = _sim_quad(d, axis, DV.ravel(), A0.ravel(), steps)
         out[f"gamma_{axis}"] = np.abs(E).max(axis=1).reshape(DV.shape)
     return out
 
@@ -291,19 +352,29 @@ def _decode(text: str, shape: tuple[int, ...]) -> np.ndarray:
     return np.where(q == 65535, np.inf, q * UNIT)
 
 
+def encode_table(controller: str, t: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The stored form of a table (`data/tracking_errors.json`): grids as lists, γ rounded up to
+    `UNIT` as base64 of uint16 (65535 for γ beyond the range: infinite)."""
+    entry: dict[str, Any] = {"controller": controller}
+    for k, a in t.items():
+        if k.startswith("gamma"):
+            entry[k] = {"shape": list(a.shape), "data": _encode(a)}
+        else:
+            entry[k] = [round(float(x), 12) for x in a]
+    return entry
+
+
+def decode_table(entry: dict[str, Any]) -> dict[str, np.ndarray]:
+    return {k: (_decode(v["data"], tuple(v["shape"])) if isinstance(v, dict) else np.array(v))
+            for k, v in entry.items() if k != "controller"}
+
+
 def dump_tables() -> str:
     """The stored tables of every stdlib model, as deterministic JSON text."""
-    doc: dict[str, Any] = {"format": "rmc-tracking-errors", "version": 1, "dt": DT, "horizon": HORIZON,
+    doc: dict[str, Any] = {"format": TABLES_FORMAT, "version": 1, "dt": DT, "horizon": HORIZON,
                            "unit": UNIT, "models": {}}
     for name, m in sorted(load_models().items()):
-        t = build_table(m)
-        entry: dict[str, Any] = {"controller": m.controller}
-        for k, a in t.items():
-            if k.startswith("gamma"):
-                entry[k] = {"shape": list(a.shape), "data": _encode(a)}
-            else:
-                entry[k] = [round(float(x), 12) for x in a]
-        doc["models"][name] = entry
+        doc["models"][name] = encode_table(m.controller, build_table(m))
     return json.dumps(doc, indent=1, sort_keys=True) + "\n"
 
 
@@ -314,10 +385,138 @@ def _stored() -> dict[str, Any]:
 
 @lru_cache(maxsize=16)
 def table(name: str) -> dict[str, np.ndarray]:
-    """The stored table of model `name` (rounded up to `UNIT`)."""
-    entry = _stored()[name]
-    return {k: (_decode(v["data"], tuple(v["shape"])) if isinstance(v, dict) else np.array(v))
-            for k, v in entry.items() if k != "controller"}
+    """The stored table of the standard model `name` (rounded up to `UNIT`)."""
+    return decode_table(_stored()[name])
+
+
+# tables by the dynamics they are for (never by a model's name: a mission's model may share its name
+# with a standard model, and two packages' models their names): those packages registered, and
+# those built (or taken from a faster standard model, see `_stock_with`) in this process
+_REGISTERED: dict[Dynamics, dict[str, np.ndarray]] = {}
+_BUILT: dict[Dynamics, dict[str, np.ndarray]] = {}
+
+
+def _stock_with(d: Dynamics, exact: bool = True) -> RobotModel | None:
+    """A standard model whose stored table serves dynamics `d`: the same dynamics or, unless `exact`,
+    for controllers whose closed loop ignores the speed limit (double integrator, quadrotor), the
+    same acceleration and a speed limit at least as high (its grid covers the slower velocities)."""
+    stock = sorted(load_models().values(), key=lambda s: s.name)
+    for s in stock:
+        if dynamics(s) == d:
+            return s
+    if not exact and d.controller in ("lqr_double_integrator", "quadrotor_position"):
+        for s in stock:
+            e = dynamics(s)
+            if (e.controller, e.max_acceleration) == (d.controller, d.max_acceleration) and e.max_speed >= d.max_speed:
+                return s
+    return None
+
+
+def table_of(m: RobotModel | Dynamics) -> dict[str, np.ndarray]:
+    """The tracking-error table for a model's dynamics: the one its package registered, the stored
+    one of a standard model, or one built once per process."""
+    d = m if isinstance(m, Dynamics) else dynamics(m)
+    if d in _REGISTERED:
+        return _REGISTERED[d]
+    s = _stock_with(d)
+    if s is not None:
+        return table(s.name)
+    if d not in _BUILT:
+        s = _stock_with(d, exact=False)
+        _BUILT[d] = table(s.name) if s is not None else decode_table(encode_table(d.controller, build_table(d)))
+    return _BUILT[d]
+
+
+def needs_own_table(m: RobotModel) -> bool:
+    """Whether no stored table of a standard model has the dynamics of `m`."""
+    return _stock_with(dynamics(m)) is None
+
+
+def package_models(robot_models: Iterable[RobotModel]) -> str:
+    """`data/models.json` of a package: per model (by name), its dynamics and, when no standard model
+    has them, its table (the encoding of `data/tracking_errors.json`); deterministic JSON text."""
+    doc: dict[str, Any] = {"format": PACKAGE_FORMAT, "version": 1, "dt": DT, "horizon": HORIZON, "unit": UNIT,
+                           "models": {}}
+    distinct = sorted(set(robot_models), key=lambda m: m.name)
+    assert len({m.name for m in distinct}) == len(distinct), "one name for two models in a mission"
+    for m in distinct:
+        d = dynamics(m)
+        doc["models"][m.name] = {"dynamics": asdict(d),
+                                 "table": encode_table(d.controller, build_table(d)) if needs_own_table(m) else None}
+    return json.dumps(doc, indent=1, sort_keys=True) + "\n"
+
+
+def load_package_models(doc: Any, robot_models: Iterable[RobotModel]) -> dict[Dynamics, dict[str, np.ndarray]]:
+    """The tables of a package's `data/models.json` for its robots' models, every field checked
+    against what this runtime computes (dynamics, grids, sizes; `integrity.DataError` otherwise).
+    Register them with `register_tables`."""
+    obj(doc, "", ("format", "version", "dt", "horizon", "unit", "models"))
+    if doc["format"] != PACKAGE_FORMAT or doc["version"] != 1:
+        raise DataError(f"not an {PACKAGE_FORMAT} version 1 document")
+    for key, ours in (("dt", DT), ("horizon", HORIZON), ("unit", UNIT)):
+        if number(doc[key], key) != ours:
+            raise DataError(f"`{key}` = {doc[key]!r}: this runtime's tables have {key} {ours}")
+    entries = obj(doc["models"], "models")
+    out: dict[Dynamics, dict[str, np.ndarray]] = {}
+    for m in sorted(set(robot_models), key=lambda m: m.name):
+        where = at("models", m.name)
+        if m.name not in entries:
+            raise DataError(f"`{where}` is missing (a robot of the package has model `{m.name}`)")
+        entry = obj(entries[m.name], where, ("dynamics", "table"))
+        d = dynamics(m)
+        got = obj(entry["dynamics"], at(where, "dynamics"), tuple(asdict(d)))
+        for key, value in asdict(d).items():
+            if got[key] != value:
+                raise DataError(f"`{at(at(where, 'dynamics'), key)}` = {got[key]!r}, but model `{m.name}` "
+                                f"has {value!r}")
+        if entry["table"] is None:
+            if needs_own_table(m):
+                raise DataError(f"`{at(where, 'table')}` is null, but no standard model has the dynamics of `{m.name}`")
+            continue
+        if not needs_own_table(m):
+            raise DataError(f"`{at(where, 'table')}`: model `{m.name}` has the dynamics of a standard model, "
+                            "whose stored table it must use")
+        here = at(where, "table")
+        shapes = _gamma_shapes(d)
+        grids = _grids(d)
+        t = obj(entry["table"], here, ("controller", *grids, *shapes))
+        choice(t["controller"], at(here, "controller"), (d.controller,))
+        decoded: dict[str, np.ndarray] = {}
+        for key, grid in grids.items():
+            values = [number(x, at(at(here, key), i)) for i, x in enumerate(array(t[key], at(here, key), len(grid)))]
+            if not np.allclose(values, grid, rtol=0, atol=1e-9):
+                raise DataError(f"`{at(here, key)}` is not the grid of model `{m.name}`")
+            decoded[key] = np.array(values)
+        for key, shape in shapes.items():
+            g = obj(t[key], at(here, key), ("shape", "data"))
+            if g["shape"] != list(shape):
+                raise DataError(f"`{at(at(here, key), 'shape')}` = {g['shape']!r}, not {list(shape)}")
+            nbytes = 2 * int(np.prod(shape))
+            data = g["data"]
+            if not isinstance(data, str) or len(data) != 4 * ((nbytes + 2) // 3):
+                raise DataError(f"`{at(at(here, key), 'data')}` is not base64 of {nbytes} bytes")
+            try:
+                decoded[key] = _decode(data, shape)
+            except ValueError:
+                raise DataError(f"`{at(at(here, key), 'data')}` is not base64 of {nbytes} bytes") from None
+        out[d] = decoded
+    return out
+
+
+def register_tables(tables: dict[Dynamics, dict[str, np.ndarray]]) -> None:
+    """Use these tables for their dynamics from now on (a table already in use for the same dynamics
+    stays, when the two agree up to rounding; ValueError otherwise)."""
+    for d, t in tables.items():
+        current = _REGISTERED.get(d)
+        if current is None:
+            _REGISTERED[d] = t
+            continue
+        for key, a in t.items():
+            b = current[key]
+            finite = np.isfinite(a) & np.isfinite(b)
+            if a.shape != b.shape or not np.array_equal(np.isfinite(a), np.isfinite(b)) or \
+                    np.any(np.abs(a[finite] - b[finite]) > 1.5 * UNIT):
+                raise ValueError(f"the tracking-error table for {d} differs from the one already in use")
 
 
 # ------------------------------------------------------------------------------- motion sets
@@ -359,7 +558,8 @@ def motion_set(m: RobotModel, z: State, epsilon: float) -> MotionSet:
     n = m.dimension
     Gs, hs = ball_rows(np.zeros(n), m.max_speed)
     v0 = np.asarray(z.velocity, dtype=float)
-    t = table(m.name)
+    d = dynamics(m)
+    t = table_of(d)
     if m.controller == "lqr_double_integrator":
         ok = t["gamma"] <= epsilon
         run = int(np.argmin(ok)) if not ok.all() else len(ok)
@@ -375,7 +575,7 @@ def motion_set(m: RobotModel, z: State, epsilon: float) -> MotionSet:
         R = _rot(z.heading)
         Gb, hb = [], []
         for k in sorted(nodes):
-            P = _unicycle_body_set(m.name, k, round(float(epsilon), 9))
+            P = _unicycle_body_set(d, k, round(float(epsilon), 9))
             if P is None:
                 return MotionSet(Gs, hs, True)
             Gb.append(P[0])
@@ -400,11 +600,11 @@ def motion_set(m: RobotModel, z: State, epsilon: float) -> MotionSet:
 
 
 @lru_cache(maxsize=8)
-def _quad_responses(name: str, axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _quad_responses(axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The unsaturated closed loop of one quadrotor axis is linear in its initial state: over the
     samples of `HORIZON`, the error is Δ f₁ + a₀ f₂ and the commanded acceleration Δ c₁ + a₀ c₂ for
     ė(0) = Δ, a(0) = a₀. Returns (f₁, f₂, c₁, c₂)."""
-    K, Ad, Bd = _quad_gains(name, axis)
+    K, Ad, Bd = _quad_gains(axis)
     steps = int(round(HORIZON / DT))
     X = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])   # the two unit initial states
     f, c = [X[:, 0].copy()], []
@@ -422,7 +622,7 @@ def _linear_run(m: RobotModel, axis: str, a: float, eps: float) -> tuple[float, 
     unsaturated (so that the closed loop is the linear one of `_quad_responses`), slightly shrunk;
     None if empty. Where the tables' grid is coarse against ε (small ε), this is what keeps the box
     from collapsing onto v₀."""
-    f1, f2, c1, c2 = _quad_responses(m.name, axis)
+    f1, f2, c1, c2 = _quad_responses(axis)
     lim = m.max_acceleration / math.sqrt(2) if axis == "h" else m.max_acceleration
     lo, hi = -math.inf, math.inf
     for g1, g2, bound in ((f1, f2, eps), (c1, c2, lim)):
@@ -475,13 +675,13 @@ def _feasible_run(x: np.ndarray, row: np.ndarray, eps: float) -> tuple[float, fl
 
 
 @lru_cache(maxsize=256)
-def _unicycle_body_set(name: str, k: int, epsilon: float) -> tuple[np.ndarray, np.ndarray] | None:
+def _unicycle_body_set(d: Dynamics, k: int, epsilon: float) -> tuple[np.ndarray, np.ndarray] | None:
     """R̂ in the body frame for grid speed v0[k]: an IRIS polytope around (v0, 0) excluding the closed
     cell (half-width one grid step, less 0.1 %) of every grid point with γ > ε. None if (v0, 0) is infeasible."""
     from .geometry import Box, vertices
     from .iris import free_polytope
 
-    t = table(name)
+    t = table_of(d)
     u = t["u"]
     h = float(u[1] - u[0])
     gam = t["gamma"][k]

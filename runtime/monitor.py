@@ -9,15 +9,28 @@ the strategy may still answer it (recovery, Sect. 3.2), and the violation is rep
     F = true | false | ["var", name] | ["eq", name, value] | ["not", F] | ["next", F]
       | ["and", F...] | ["or", F...] | ["implies", F, F] | ["iff", F, F]
 
+A package's trees are checked before use (`check`): well-formed, no deeper than `MAX_DEPTH`, over
+the automaton's variables (a Boolean under `var`, a value of an enumeration under `eq`), and over
+the inputs only where the monitor sees inputs only (initial assumptions, and under `next`).
+
 >>> m = Monitor([Assumption(["implies", ["var", "a"], ["next", ["var", "a"]]], "a stays on")], [])
 >>> [a.text for a in m.broken({"a": True}, {"a": False})], m.broken({"a": True}, {"a": True})
 (['a stays on'], [])
+>>> check(["next", ["eq", "a", "on"]], {"a": ("env", None)}, "safety[0].formula", initial=False)
+Traceback (most recent call last):
+...
+rmc.runtime.integrity.DataError: `safety[0].formula[1]`: `a` is Boolean: `eq` needs an enumeration
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
+
+from .integrity import DataError, MAX_TEXT, array, at, obj, show, string
+
+MAX_DEPTH = 200        # nesting of a formula tree (evaluation recurses)
+_ARITY = {"not": 1, "next": 1, "implies": 2, "iff": 2}
 
 
 @dataclass(frozen=True)
@@ -34,6 +47,64 @@ class Assumption:
     @classmethod
     def from_json(cls, doc: Mapping[str, Any]) -> Assumption:
         return cls(doc["formula"], doc["text"], doc.get("where", ""))
+
+
+def check(formula: Any, variables: Mapping[str, tuple[str, tuple[str, ...] | None]], where: str, *,
+          initial: bool) -> None:
+    """Raise `DataError` unless `formula` is a tree `evaluate` can judge on what the monitor passes it:
+    `variables` maps each name to (owner, domain or None); an initial assumption, and the argument of
+    `next`, see the inputs ("env" variables) only."""
+    stack: list[tuple[Any, str, int, bool]] = [(formula, where, 0, initial)]
+    while stack:
+        f, here, depth, inputs_only = stack.pop()
+        if f is True or f is False:
+            continue
+        if depth > MAX_DEPTH:
+            raise DataError(f"`{here}` nests deeper than {MAX_DEPTH} operators")
+        if not isinstance(f, list) or not f or not isinstance(f[0], str):
+            raise DataError(f"`{here}` = {show(f)} is not a formula")
+        op, args = f[0], f[1:]
+        if op in ("var", "eq"):
+            array(f, here, 2 if op == "var" else 3)
+            name = f[1]
+            if not isinstance(name, str) or name not in variables:
+                raise DataError(f"`{here}`: {show(name)} is not a variable of the automaton")
+            owner, domain = variables[name]
+            if inputs_only and owner != "env":
+                raise DataError(f"`{here}`: `{name}` is an output, which the monitor does not see here")
+            if op == "var" and domain is not None:
+                raise DataError(f"`{here}`: `{name}` is not Boolean: `var` needs a Boolean")
+            if op == "eq":
+                if domain is None:
+                    raise DataError(f"`{here}`: `{name}` is Boolean: `eq` needs an enumeration")
+                if f[2] not in domain:
+                    raise DataError(f"`{here}`: {show(f[2])} is not a value of `{name}`")
+            continue
+        if op in _ARITY:
+            array(f, here, 1 + _ARITY[op])
+        elif op not in ("and", "or"):
+            raise DataError(f"`{here}`: {show(op)} is not an operator of a formula tree")
+        if op == "next" and (initial or inputs_only):
+            raise DataError(f"`{here}`: `next` " + ("in an initial assumption" if initial else "inside `next`"))
+        for i, a in enumerate(args):
+            stack.append((a, at(here, i + 1), depth + 1, inputs_only or op == "next"))
+
+
+def assumptions_from_json(doc: Any, variables: Mapping[str, tuple[str, tuple[str, ...] | None]]
+                          ) -> tuple[list[Assumption], list[Assumption]]:
+    """The (safety, initial) assumptions of a package's `assumptions.json`, every tree checked."""
+    obj(doc, "", ("initial", "safety"))
+    out: dict[str, list[Assumption]] = {}
+    for section in ("safety", "initial"):
+        items = []
+        for i, a in enumerate(array(doc[section], section)):
+            here = at(section, i)
+            obj(a, here, ("formula", "text", "where"))
+            check(a["formula"], variables, at(here, "formula"), initial=section == "initial")
+            items.append(Assumption(a["formula"], string(a["text"], at(here, "text"), MAX_TEXT),
+                                    string(a["where"], at(here, "where"), MAX_TEXT)))
+        out[section] = items
+    return out["safety"], out["initial"]
 
 
 def evaluate(formula: Any, now: Mapping[str, Any], nxt: Mapping[str, Any] | None = None) -> bool:

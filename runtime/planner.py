@@ -84,6 +84,18 @@ def _map_obstacles(space: Any, n: int) -> tuple[list[np.ndarray], tuple[np.ndarr
     return parts, geometry.halfspaces(boundary)
 
 
+def _check_finite(p: np.ndarray, v: np.ndarray, goal: Any, agents: Sequence[Agent]) -> None:
+    """Refuse non-finite input: it would make every constraint NaN, and the step braking."""
+    if not (np.isfinite(p).all() and np.isfinite(v).all() and np.isfinite(np.asarray(goal, dtype=float)).all()):
+        raise ValueError(f"non-finite planner input: position {p.tolist()}, velocity {v.tolist()}, goal {goal}")
+    for a in agents:
+        if not (np.isfinite(np.asarray(a.position, dtype=float)).all()
+                and np.isfinite(np.asarray(a.velocity, dtype=float)).all()
+                and math.isfinite(a.radius) and math.isfinite(a.height) and math.isfinite(a.epsilon)):
+            raise ValueError(f"non-finite agent `{a.name}`: position {a.position}, velocity {a.velocity}, "
+                             f"radius {a.radius}")
+
+
 class LocalPlanner:
     """Sect. 5 for one robot. `model` a RobotModel or a stdlib model name; `map` a Workspace, a pair
     (obstacle vertex arrays, (A, b) bounds), or None for open space."""
@@ -144,6 +156,7 @@ class LocalPlanner:
         v = np.asarray(state.velocity, dtype=float)
         others = list(neighbours) + [Agent(o.position, o.velocity, o.radius, o.height, o.epsilon, False, o.name)
                                      for o in obstacles]
+        _check_finite(p, v, goal, others)
         pref = self.preferred_velocity(p, goal)
         if s.perturbation and np.linalg.norm(pref) > 0:
             pref = pref + s.perturbation * np.linalg.norm(pref) * self._rng.uniform(-1, 1, p.size)

@@ -35,6 +35,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import shutil
 import sys
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -51,6 +53,9 @@ from .planner import LocalPlanner
 KINDS = ("cooperative", "constant", "blocker")
 COURTESY = 1.0   # m: a constant-velocity obstacle does not come closer than this to a robot
 GIVE_UP = 10.0   # s: ... and after waiting this long for one, it turns to another route
+MAX_OBSTACLES = 100      # beyond it a small map holds more obstacles than room, and steps take seconds
+MAX_DURATION = 86_400.0  # s: one simulated day (about 860,000 steps)
+FIGURES = {"plot": (".png", ".svg"), "animate": (".gif", ".mp4")}
 
 
 @dataclass(frozen=True)
@@ -295,8 +300,6 @@ def _obstacle_model(ctl: Controller, settings: SimulationSettings) -> md.RobotMo
 
 def _obstacles(ctl: Controller, rng: np.random.Generator, settings: SimulationSettings,
                robots: dict[str, md.State]) -> list[_Obstacle]:
-    if settings.kind not in KINDS:
-        raise ValueError(f"unknown obstacle kind `{settings.kind}` (one of {', '.join(KINDS)})")
     model = _obstacle_model(ctl, settings)
     starts = {r.start for r in ctl.package.robots}
     regions = [r for r in ctl.workspace.region_names if r not in starts] or list(ctl.workspace.region_names)
@@ -318,6 +321,11 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
              progress: Callable[[float], None] | None = None, **overrides: Any) -> Result:
     """Run a controller package in the simulator. `overrides` are fields of `SimulationSettings`."""
     settings = replace(settings or SimulationSettings(), **overrides)
+    for name, value in (("seed", seed), ("obstacles", settings.obstacles), ("duration", settings.duration)):
+        if not _valid(name, value):
+            raise ControllerError(f"{name} = {value!r}: expected {EXPECTED[name]}")
+    if settings.kind not in KINDS:
+        raise ControllerError(f"unknown obstacle kind `{settings.kind}` (one of {', '.join(KINDS)})")
     pkg = package if isinstance(package, Package) else Package.load(package)
     ctl = Controller(pkg, seed=seed)
     rng = np.random.default_rng(seed)
@@ -560,8 +568,6 @@ def plot(result: Result, path: str | Path) -> Path:
 
 def animate(result: Result, path: str | Path, *, fps: int = 10, speedup: float = 4.0) -> Path:
     """An animation of the run (gif with pillow; mp4 needs ffmpeg on the PATH)."""
-    import shutil
-
     import matplotlib
 
     matplotlib.use("Agg")
@@ -608,26 +614,95 @@ def animate(result: Result, path: str | Path, *, fps: int = 10, speedup: float =
 
 # ------------------------------------------------------------------------------ command line
 
+EXPECTED = {"seed": "a whole number of at least 0",
+            "obstacles": f"a whole number from 0 to {MAX_OBSTACLES}",
+            "duration": f"a positive number of seconds, at most {MAX_DURATION:,.0f}"}
+
+
+def _valid(name: str, value: Any) -> bool:
+    """Whether `value` is one the simulator takes for the option `name` (see `EXPECTED`)."""
+    whole = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if name == "seed":
+        return whole and value >= 0
+    if name == "obstacles":
+        return whole and 0 <= value <= MAX_OBSTACLES
+    real = whole or isinstance(value, (float, np.floating))
+    return real and 0 < value <= MAX_DURATION          # false for nan
+
+
+def _option(name: str, parse: Callable[[str], Any]) -> Callable[[str], Any]:
+    """An argparse type for the option `name`: a usage error naming what it expects."""
+    def convert(text: str) -> Any:
+        try:
+            value = parse(text)
+        except ValueError:
+            value = None
+        if value is None or not _valid(name, value):
+            raise argparse.ArgumentTypeError(f"expected {EXPECTED[name]}, not `{text}`")
+        return value
+
+    return convert
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The simulator's options (shared by `rmc simulate` and `python -m <package> simulate`)."""
     d = SimulationSettings()
-    p.add_argument("--seed", type=int, default=0, help="seed of the run (start points, obstacles, sensors)")
-    p.add_argument("--obstacles", type=int, default=0, metavar="K", help="number of dynamic obstacles")
+    p.add_argument("--seed", type=_option("seed", int), default=0,
+                   help="seed of the run (start points, obstacles, sensors)")
+    p.add_argument("--obstacles", type=_option("obstacles", int), default=0, metavar="K",
+                   help=f"number of dynamic obstacles (at most {MAX_OBSTACLES})")
     p.add_argument("--kind", choices=KINDS, default=d.kind, help="how the dynamic obstacles move")
-    p.add_argument("--duration", type=float, default=d.duration, metavar="S", help="simulated seconds")
+    p.add_argument("--duration", type=_option("duration", float), default=d.duration, metavar="S",
+                   help=f"simulated seconds (at most {MAX_DURATION:,.0f})")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     p.add_argument("--plot", metavar="OUT", help="draw the trajectories to OUT.png or OUT.svg")
     p.add_argument("--animate", metavar="OUT", help="write an animation to OUT.gif (or .mp4 with ffmpeg)")
+
+
+def _check_output(option: str, target: str) -> None:
+    """Refuse a figure that cannot be written (wrong suffix, no such folder, no right to write)
+    before the simulation runs."""
+    path = Path(target)
+    suffixes = FIGURES[option]
+    if path.suffix not in suffixes:
+        raise ControllerError(f"--{option}: cannot write `{target}`: write {' or '.join(suffixes)}")
+    if path.suffix == ".mp4" and shutil.which("ffmpeg") is None:
+        raise ControllerError(f"--{option}: writing .mp4 needs ffmpeg on the PATH; write a .gif instead")
+    folder = path.parent
+    if path.is_dir():
+        raise ControllerError(f"--{option}: `{target}` is a folder; name a file in it")
+    if not folder.is_dir():
+        raise ControllerError(f"--{option}: cannot write `{target}`: no folder `{folder}`")
+    if not os.access(folder, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise ControllerError(f"--{option}: cannot write `{target}`: permission denied")
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """Raise ControllerError for options the simulator cannot run with (values argparse did not
+    parse itself, figures that cannot be written)."""
+    for name in ("seed", "obstacles", "duration"):
+        value = getattr(args, name)
+        if not _valid(name, value):
+            raise ControllerError(f"--{name} takes {EXPECTED[name]}, not {value!r}")
+    if args.kind not in KINDS:
+        raise ControllerError(f"--kind takes one of {', '.join(KINDS)}, not {args.kind!r}")
+    for option in FIGURES:
+        if getattr(args, option):
+            _check_output(option, getattr(args, option))
+
+
+def _write(option: str, target: str, write: Callable[[], Any]) -> None:
+    try:
+        write()
+    except OSError as exc:
+        raise ControllerError(f"--{option}: cannot write `{target}`: {exc.strerror or exc}") from None
 
 
 def run(package: Package | str | Path, args: argparse.Namespace, *, out=None) -> int:
     """Simulate with parsed options, print the summary (or JSON) to `out` (standard output), write
     figures; the exit code."""
     out = out or sys.stdout
-    if args.obstacles < 0 or args.duration <= 0:
-        raise ControllerError("--obstacles takes a count of obstacles and --duration a positive time")
-    if args.plot and Path(args.plot).suffix not in (".png", ".svg"):
-        raise ControllerError(f"cannot draw `{args.plot}`: the plot is written as .png or .svg")
+    check_arguments(args)
     bar = None
     progress = None
     if not args.json and sys.stderr.isatty():
@@ -644,10 +719,10 @@ def run(package: Package | str | Path, args: argparse.Namespace, *, out=None) ->
         if bar is not None:
             bar.stop()
     if args.plot:
-        plot(result, args.plot)
+        _write("plot", args.plot, lambda: plot(result, args.plot))
         result.metrics["plot"] = args.plot
     if args.animate:
-        animate(result, args.animate)
+        _write("animate", args.animate, lambda: animate(result, args.animate))
         result.metrics["animation"] = args.animate
     if args.json:
         print(json.dumps(result.metrics, indent=2, sort_keys=True), file=out)
@@ -685,13 +760,23 @@ def render(result: Result, out=None) -> None:
             console.print(f"{what}: {m[key]}")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors as `rmc` does: one message and exit code 1 (not 2)."""
+
+    def error(self, message: str):  # noqa: D102 - argparse hook
+        self.exit(1, f"error: {self.prog}: {message}\n  = help: run `{self.prog} --help` for usage\n")
+
+
 def main(argv: Sequence[str], *, package: str | Path, prog: str) -> int:
-    """`python -m <package> simulate ...`."""
-    parser = argparse.ArgumentParser(prog=prog, description="Run this controller package in the simulator.")
+    """`python -m <package> simulate ...`; the exit code (0, or 1 for a user error)."""
+    parser = _Parser(prog=prog, description="Run this controller package in the simulator.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sim = sub.add_parser("simulate", help="simulate the mission and print its metrics")
     add_arguments(sim)
-    args = parser.parse_args(list(argv))
+    try:
+        args = parser.parse_args(list(argv))
+    except SystemExit as exc:            # --help (0) and usage errors (1)
+        return exc.code if isinstance(exc.code, int) else 0
     if args.command != "simulate":
         parser.print_help()
         return 1

@@ -21,10 +21,15 @@ from typing import Any
 
 from . import geometry
 from .geometry import Shape
+from .integrity import DataError, MAX_ITEMS, array, at, choice, integer, number, obj, parse_json, string, unique
 
 FORMAT = "rmc-workspace"
 VERSION = 1
 RELATIVE_TOLERANCE = 1e-6   # RML.md: adjacency "up to a tolerance of 1e-6 of the workspace size"
+MAX_NAME = 1000             # characters of a region's or obstacle's name
+_SHAPES = {"box": ("lo", "hi"), "polygon": ("vertices",), "polyhedron": ("points",), "mesh": ("vertices", "faces")}
+_DIMENSIONS = {"box": (2, 3), "polygon": (2,), "polyhedron": (3,), "mesh": (3,)}
+_FEWEST = {"polygon": 3, "polyhedron": 4, "mesh": 4}    # points a shape of that kind has at least
 
 
 @dataclass(frozen=True)
@@ -56,11 +61,20 @@ class Workspace:
     def __post_init__(self) -> None:
         index = {r.name: i for i, r in enumerate(self.regions)}
         graph = dict(self.adjacency)
-        assert len(index) == len(self.regions), "duplicate region names"
-        assert set(graph) == set(index), (sorted(graph), sorted(index))
-        for name, others in graph.items():
-            assert name not in others, f"{name} lists itself as a neighbour"
-            assert all(name in graph[o] for o in others), f"adjacency of {name} is not symmetric"
+        unique([r.name for r in self.regions], "regions")
+        unique([name for name, _ in self.adjacency], "adjacency")
+        if set(graph) != set(index):
+            odd = sorted(set(graph) ^ set(index))[0]
+            raise DataError(f"`adjacency` {'lists' if odd in graph else 'does not list'} `{odd}`, "
+                            f"{'which is not a region' if odd in graph else 'a region'}")
+        for i, (name, others) in enumerate(self.adjacency):
+            for other in others:
+                if other == name:
+                    raise DataError(f"`adjacency[{i}]`: `{name}` lists itself as a neighbour")
+                if other not in graph:
+                    raise DataError(f"`adjacency[{i}]`: `{name}` lists `{other}`, which is not a region")
+                if name not in graph[other]:
+                    raise DataError(f"`adjacency[{i}]`: `{name}` lists `{other}` but not the other way round")
         object.__setattr__(self, "_index", index)
         object.__setattr__(self, "_graph", graph)
 
@@ -120,22 +134,75 @@ class Workspace:
         }
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> Workspace:
-        if data.get("format") != FORMAT or data.get("version") != VERSION:
-            raise ValueError(f"not an {FORMAT} version {VERSION} document")
-        return cls(
-            name=data["name"],
-            dimension=int(data["dimension"]),
-            boundary=geometry.from_json(data["boundary"]),
-            regions=tuple(Region(r["name"], geometry.from_json(r["shape"])) for r in data["regions"]),
-            obstacles=tuple(Obstacle(o["name"], geometry.from_json(o["shape"])) for o in data["obstacles"]),
-            adjacency=tuple((name, tuple(others)) for name, others in data["adjacency"]),
-        )
+    def from_json(cls, data: Any) -> Workspace:
+        """The workspace of a document, every field checked (`integrity.DataError` names the first
+        that is wrong: finite coordinates of the map's dimension, shapes that are shapes, names,
+        a symmetric adjacency over the regions)."""
+        if not isinstance(data, dict) or data.get("format") != FORMAT or data.get("version") != VERSION:
+            raise DataError(f"not an {FORMAT} version {VERSION} document")
+        obj(data, "", ("format", "version", "name", "dimension", "boundary", "regions", "obstacles", "adjacency"))
+        dim = choice(data["dimension"], "dimension", (2, 3))
+
+        def named(kind: str, i: int, item: Any) -> tuple[str, Shape]:
+            where = f"{kind}[{i}]"
+            obj(item, where, ("name", "shape"))
+            return string(item["name"], at(where, "name"), MAX_NAME), _shape(item["shape"], at(where, "shape"), dim)
+
+        regions = tuple(Region(*named("regions", i, r)) for i, r in enumerate(array(data["regions"], "regions")))
+        if not regions:
+            raise DataError("`regions` is empty: the map has no region")
+        obstacles = tuple(Obstacle(*named("obstacles", i, o))
+                          for i, o in enumerate(array(data["obstacles"], "obstacles")))
+        adjacency = []
+        for i, entry in enumerate(array(data["adjacency"], "adjacency")):
+            where = f"adjacency[{i}]"
+            name, others = array(entry, where, 2)
+            others = array(others, at(where, 1))
+            adjacency.append((string(name, at(where, 0), MAX_NAME),
+                              tuple(string(o, at(at(where, 1), j), MAX_NAME) for j, o in enumerate(others))))
+        return cls(name=string(data["name"], "name", MAX_NAME), dimension=dim,
+                   boundary=_shape(data["boundary"], "boundary", dim), regions=regions, obstacles=obstacles,
+                   adjacency=tuple(adjacency))
 
     def dumps(self) -> str:
         """Deterministic JSON text (sorted keys, one trailing newline)."""
         return json.dumps(self.to_json(), sort_keys=True, separators=(",", ":")) + "\n"
 
     @classmethod
-    def loads(cls, text: str) -> Workspace:
-        return cls.from_json(json.loads(text))
+    def loads(cls, text: str | bytes) -> Workspace:
+        return cls.from_json(parse_json(text.encode() if isinstance(text, str) else text))
+
+
+def _point(value: Any, where: str, dim: int) -> list[float]:
+    return [number(x, at(where, k)) for k, x in enumerate(array(value, where, dim))]
+
+
+def _shape(doc: Any, where: str, dim: int) -> Shape:
+    """A shape of the map's dimension, from its JSON form (`geometry.to_json`), checked."""
+    kind = choice(obj(doc, where).get("type"), at(where, "type"), _SHAPES)
+    obj(doc, where, ("type", *_SHAPES[kind]))
+    if dim not in _DIMENSIONS[kind]:
+        raise DataError(f"`{where}` is a {kind} in a {dim}D map")
+    if kind == "box":
+        lo, hi = _point(doc["lo"], at(where, "lo"), dim), _point(doc["hi"], at(where, "hi"), dim)
+        for k, (a, b) in enumerate(zip(lo, hi)):
+            if a > b:
+                raise DataError(f"`{at(at(where, 'lo'), k)}` = {a:g} exceeds `{at(at(where, 'hi'), k)}` = {b:g}")
+        return geometry.Box(tuple(lo), tuple(hi))
+    key = _SHAPES[kind][0]
+    points = [_point(p, at(at(where, key), i), dim) for i, p in enumerate(array(doc[key], at(where, key)))]
+    if len(points) < _FEWEST[kind]:
+        raise DataError(f"`{at(where, key)}` has {len(points)} points, fewer than a {kind} has")
+    if kind == "polygon":
+        return geometry.Polygon(tuple(map(tuple, points)))
+    if kind == "polyhedron":
+        shape = geometry.ConvexPolyhedron(tuple(map(tuple, points)))
+        if shape._problem is not None:
+            raise DataError(f"`{where}` is not a polyhedron: it {shape._problem.reason}")
+        return shape
+    faces = array(doc["faces"], at(where, "faces"), max_length=MAX_ITEMS)
+    triples = [tuple(integer(v, at(at(at(where, "faces"), i), k), 0, len(points),
+                             f"is not a vertex (the mesh has {len(points)})")
+                     for k, v in enumerate(array(f, at(at(where, "faces"), i), 3)))
+               for i, f in enumerate(faces)]
+    return geometry.Mesh(tuple(map(tuple, points)), tuple(triples))

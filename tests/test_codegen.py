@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import subprocess
@@ -11,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from rmc.compiler.cli import main
+from rmc.runtime.integrity import verify
 from conftest import EXAMPLES
 
 EXAMPLE1 = EXAMPLES / "example1" / "example1.rml"
@@ -31,8 +33,8 @@ def test_package_layout(package):
     name = "example1_controller"
     files = sorted(str(p.relative_to(package)) for p in package.rglob("*") if p.is_file())
     assert files == ["README.md", f"{name}/__init__.py", f"{name}/__main__.py", f"{name}/data/assumptions.json",
-                     f"{name}/data/automaton.json", f"{name}/data/manifest.json", f"{name}/data/workspace.json",
-                     "pyproject.toml"]
+                     f"{name}/data/automaton.json", f"{name}/data/manifest.json", f"{name}/data/models.json",
+                     f"{name}/data/workspace.json", "pyproject.toml"]
 
 
 def test_manifest_golden(package, golden, monkeypatch):
@@ -42,6 +44,16 @@ def test_manifest_golden(package, golden, monkeypatch):
     assert manifest["source"]["file"] == "example1.rml"
     assert manifest["automaton"]["states"] > 0 and not manifest["automaton"]["recovery"]
     golden.check("codegen/example1.manifest.json", text)
+
+
+def test_manifest_lists_the_hashes_of_the_files(package):
+    data = package / "example1_controller" / "data"
+    manifest = json.loads((data / "manifest.json").read_text())
+    assert manifest["files"] == {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
+                                 for p in sorted(data.iterdir()) if p.name != "manifest.json"}
+    assert manifest["code"] == {name: hashlib.sha256((data.parent / name).read_bytes()).hexdigest()
+                                for name in ("__init__.py", "__main__.py")}
+    assert verify(package) == []
 
 
 def test_output_is_deterministic(tmp_path, package):

@@ -166,3 +166,53 @@ def test_counts_must_be_positive(capsys, argv):
     command, *options = argv
     code, text = run(capsys, command, EXAMPLE1 / "example1.rml", *options)
     assert code == 1 and ("at least 1" in text or "whole number" in text)
+
+
+# ---------------------------------------------------------------------- packages from the command line
+
+TINY_MAP = "map tiny\nregion a box (0, 0) (2, 2)\nregion b box (2, 0) (4, 2)\n"
+TINY = 'use map "tiny.rmap"\nrobot r is a holonomic starting in a\nr patrols a and b\n'
+
+
+def tiny(folder: Path, name: str = "tiny.rml") -> Path:
+    (folder / "tiny.rmap").write_text(TINY_MAP, encoding="utf-8")
+    (folder / name).write_text(TINY, encoding="utf-8")
+    return folder / name
+
+
+def test_a_file_stem_that_is_no_identifier_names_the_package_with_a_warning(capsys, tmp_path):
+    code, text = run(capsys, "compile", tiny(tmp_path, "a-b.rml"), "-o", tmp_path / "out")
+    assert code == 0 and "warning[W0801]" in text and "a_b_controller" in text
+    assert (tmp_path / "out" / "a_b_controller" / "a_b_controller" / "__init__.py").is_file()
+
+
+def test_a_link_planted_at_the_packages_place_is_a_diagnostic(capsys, tmp_path):
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "tiny_controller").symlink_to(elsewhere)
+    code, text = run(capsys, "compile", tiny(tmp_path), "-o", tmp_path / "out")
+    assert code == 1 and "error[E0508]" in text and "symbolic link" in text
+    assert list(elsewhere.iterdir()) == []
+
+
+def test_verify_accepts_a_fresh_package_and_names_each_change(capsys, tmp_path):
+    assert run(capsys, "compile", tiny(tmp_path), "-o", tmp_path / "out")[0] == 0
+    project = tmp_path / "out" / "tiny_controller"
+    code, text = run(capsys, "verify", project)
+    assert code == 0 and "intact" in text
+    init = project / "tiny_controller" / "__init__.py"
+    init.write_text(init.read_text(encoding="utf-8") + "\nprint('hi')\n", encoding="utf-8")
+    (project / "tiny_controller" / "data" / "extra.json").write_text("{}\n", encoding="utf-8")
+    workspace = project / "tiny_controller" / "data" / "workspace.json"
+    workspace.write_text(workspace.read_text(encoding="utf-8").replace("2", "3", 1), encoding="utf-8")
+    code, text = run(capsys, "verify", project)
+    assert code == 1 and text.count("error[E1002]") == 3
+    assert "__init__.py" in text and "extra.json" in text and "workspace.json" in text
+
+
+def test_simulate_checks_its_options_before_compiling(capsys, tmp_path):
+    code, text = run(capsys, "simulate", tiny(tmp_path), "--duration", "nan")
+    assert code == 1 and "--duration" in text and "compiled" not in text
+    code, text = run(capsys, "simulate", tiny(tmp_path), "--plot", tmp_path / "run.jpg")
+    assert code == 1 and ".png or .svg" in text and "compiled" not in text
