@@ -332,6 +332,7 @@ def check_manifest(doc: Any, automaton: Any, workspace: Any, workspace_sha256: s
         here = at(where, "model")
         string(model["name"], at(here, "name"), 1000)
         string(model["description"], at(here, "description"), 10_000)
+        string(model["base"], at(here, "base"), 1000)
         choice(model["dimension"], at(here, "dimension"), (2, 3))
         choice(model["controller"], at(here, "controller"), CONTROLLERS)
         for key in ("radius", "height", "max_speed", "max_acceleration"):

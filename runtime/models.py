@@ -96,14 +96,10 @@ class Dynamics:
 def base_model(m: RobotModel) -> RobotModel | None:
     """The standard model `m` is, or was adjusted from (`RobotModel.adjusted`, also repeatedly); None
     when neither."""
-    stock = load_models()
-    if stock.get(m.name) == m:
-        return m
-    for s in stock.values():
-        if (s.controller, s.dimension) == (m.controller, m.dimension) and \
-                m.description.startswith(s.description + " (adjusted as "):
-            return s
-    return None
+    s = load_models().get(m.base or m.name)
+    if s is None or (s.controller, s.dimension) != (m.controller, m.dimension):
+        return None
+    return s if m.base or s == m else None
 
 
 @lru_cache(maxsize=256)

@@ -29,6 +29,7 @@ class RobotModel:
     max_speed: float
     max_acceleration: float
     controller: str
+    base: str = ""          # the standard model this one adjusts (`adjusted`); "" for a standard model
 
     def __post_init__(self) -> None:
         assert self.dimension in (2, 3), self.dimension
@@ -41,7 +42,8 @@ class RobotModel:
 
     def adjusted(self, name: str, **params: float) -> RobotModel:
         """A copy under a new name with some numeric parameters changed."""
-        return replace(self, name=name, description=f"{self.description} (adjusted as {name})", **params)
+        return replace(self, name=name, base=self.base or self.name,
+                       description=f"{self.description} (adjusted as {name})", **params)
 
 
 #: Parameters a mission may adjust in `model M is a BASE with ...` (name in RML → field).
