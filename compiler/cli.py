@@ -400,7 +400,18 @@ def _spec_reader(suffix: str) -> Callable:
 def _cmd_export(args) -> int:
     from .printers import FORMATS
 
-    spec = _load_spec(Path(args.file), args)
+    if args.revised:
+        path = Path(args.file)
+        if path.suffix != ".rml":
+            raise _UsageError(f"--revised revises a mission (.rml), not `{path}`")
+        args.json = True     # no spinner: the spec may go to standard output
+        args.robotics_init = False
+        revision, _fields = _revise(_compile(path, args), args)
+        if revision.problem is not None:
+            raise DiagnosticError([revision.problem])
+        spec = revision.spec
+    else:
+        spec = _load_spec(Path(args.file), args)
     text = FORMATS[args.format](spec)
     if args.output and args.output != "-":
         _write_output(args.output, text, "output file")
@@ -582,6 +593,8 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--format", "-f", required=True, choices=("ltl", "slugsin", "json"),
                         help="output format")
     export.add_argument("-o", "--output", help="write to this file instead of standard output")
+    export.add_argument("--revised", action="store_true",
+                        help="the spec after assumption revision (Algorithm 1), with the mined assumptions")
     _mission_options(export)
     export.set_defaults(run=_cmd_export)
 

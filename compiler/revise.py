@@ -1,9 +1,11 @@
 """Revision of the environment's deadlock assumptions: Algorithm 1 and Eq. (6) (Sect. 4.2, DESIGN.md §7).
 
-A driver loop around synthesis. While the spec is unrealizable, the environment's counterstrategy is
-searched for *cut transitions*: steps (p, q) on which it raises a deadlock input (θ, a rising edge of
-some x). Each becomes a candidate safety assumption, Eq. (6) generalized from the full states p, q to
-the motion state of the robots the input concerns:
+A driver loop around one BDD game (`_Game`: the spec's game is built once; mined assumptions join it
+as extra environment safety, each translated once). While the game is unrealizable, its *cut
+transitions* are found symbolically (`synth.cuts`): the moves of the environment's ranking
+counterstrategies that raise a deadlock input x (θ, a rising edge) where the environment cannot win
+without raising one, from the states those moves reach. Each becomes a candidate safety assumption,
+Eq. (6) generalized from the full states p, q to the motion state of the robots the input concerns:
 
     □( ∧_t (π^t_α ∧ π^t_act,β ∧ ○π^t_α [∧ ∨_k y^t_k]) ⇒ ¬○x )
 
@@ -15,14 +17,17 @@ away, which could leave it no exit), and it names only the robots that remember:
 deadlock harmful is the remembering robot's lack of exits, not where the other robot is. Memories are
 generalized to "some memory is set" so that every candidate is one of two per transition and reads as
 one sentence. `again` candidates are preferred: they are tried first, and `never` ones only when no
-`again` candidate is new. A candidate
-is kept when z3 shows it keeps the environment able to move (`consistency`), and the kept ones are
-conjoined to the environment's safety. Cut transitions on which no robot of x stays put are not
-candidates: a deadlock there sets no memory, so forbidding it would change nothing.
+`again` candidate is new. A batch of candidates is kept when it keeps the environment able to move
+(decided in the game; z3 certifies the final set, `consistency`), and the kept ones are conjoined to
+the environment's safety. Cut transitions on which no robot of x stays put are not candidates: a
+deadlock there sets no memory, so forbidding it would change nothing.
 
 When the revised spec is realizable, the assumptions are pruned: one by one (`never` ones first, each
 kind in reverse order), each is dropped if the spec stays realizable without it, so every reported
 assumption is needed given the others, and a weaker `again` assumption survives where it suffices.
+Each trial starts νZ from the winning region of the last realizable set (a trial only removes
+assumptions, so its winning region lies within it). Iterations of the mining loop cannot reuse a
+winning region (an added assumption makes the system win more), only the game and the translations.
 When the loop cannot go on, `Revision.problem` says why: the mission is unrealizable even
 without any deadlock (E0901, naming a smallest set of goals that cannot be met together, through the
 provenance of their sentences), no new consistent candidate exists (E0902), or the iteration bound
@@ -105,36 +110,138 @@ class Revision:
 Progress = Callable[[str], None]
 
 
-def cut_candidates(machine, spec: Spec, iteration: int = 0) -> list[Assumption]:
-    """The candidate assumptions of a counterstrategy's cut transitions, merged, in node order."""
+def _watches(spec: Spec):
+    """The deadlock inputs of `spec` and the bits of their robots' motion state, for `synth.cuts`."""
+    from .encoding import bit_names
+    from .synth.cuts import Watch, WatchedRobot
+
     m = spec.motion
-    robot_of = {r.blocked: (r.name,) for r in m.robots if r.blocked}
-    robot_of.update({p.blocked: (p.first, p.second) for p in m.pairs})
+
+    def robot(name: str) -> WatchedRobot:
+        r = m.robot(name)
+        return WatchedRobot(name, bit_names(spec.var(r.region)), bit_names(spec.var(r.target)), tuple(r.memory))
+
+    watches = [Watch(r.blocked, (robot(r.name),)) for r in m.robots if r.blocked]
+    watches += [Watch(p.blocked, (robot(p.first), robot(p.second))) for p in m.pairs]
+    return tuple(watches)
+
+
+def _decode_bits(spec: Spec, name: str, bits: tuple[bool, ...]) -> str:
+    from .encoding import bit_names
+
+    var = spec.var(name)
+    value = decode(var, dict(zip(bit_names(var), bits)))
+    assert value is not None, (name, bits)    # the environment's moves keep every enumeration in its domain
+    return value
+
+
+def symbolic_candidates(spec: Spec, cuts, iteration: int = 0) -> list[Assumption]:
+    """The candidate assumptions of the symbolic cut transitions (`synth.cuts.cuts`), in their order."""
+    m = spec.motion
+    concerns = {r.blocked: (r.name,) for r in m.robots if r.blocked}
+    concerns.update({p.blocked: (p.first, p.second) for p in m.pairs})
     found: dict[Assumption, set[int]] = {}
-    for index, node in enumerate(machine.nodes):
-        if node.env_move is None:
-            continue
-        now_bits = machine.assignment(index)
-        next_bits = dict(zip(machine.inputs, node.env_move))
-        now = {v.name: decode(v, now_bits) for v in spec.variables}
-        nxt = {v.name: decode(v, next_bits) for v in spec.inputs}
-        for x, robots in robot_of.items():
-            if now[x] or not nxt[x]:
-                continue
-            states = []
-            for name in robots:
-                r = m.robot(name)
-                alpha = now[r.region]
-                if nxt[r.region] != alpha:
-                    break
-                states.append(MotionState(name, alpha, now[r.target], any(now[y] for y in r.memory)))
-            else:
-                kind = AGAIN if any(s.remembers for s in states) else NEVER
-                if kind == AGAIN:
-                    states = [s for s in states if s.remembers]
-                a = Assumption(kind, x, tuple(states), robots, iteration=iteration)
-                found.setdefault(a, set()).add(node.rank[0])
+    for cut in cuts:
+        states = tuple(MotionState(name, _decode_bits(spec, m.robot(name).region, region),
+                                   _decode_bits(spec, m.robot(name).target, target), remembers)
+                       for name, region, target, remembers in cut.robots)
+        kind = AGAIN if any(s.remembers for s in states) else NEVER
+        a = Assumption(kind, cut.input, states, concerns[cut.input], iteration=iteration)
+        found.setdefault(a, set()).update(cut.goals)
     return [replace(a, goals=tuple(sorted(goals))) for a, goals in found.items()]
+
+
+class _Game:
+    """The one BDD game of a revision: the spec's game built once; assumptions join it as extra
+    environment safety, each translated once, so every iteration and every pruning trial solves in the
+    same manager."""
+
+    def __init__(self, spec: Spec, robotics_init: bool):
+        from .encoding import encode_spec
+        from .synth.bdd import Game
+
+        self.spec = spec
+        self.boolean = spec if all(v.is_bool for v in spec.variables) else encode_spec(spec)
+        self.game = Game.build(self.boolean)
+        self.robotics_init = robotics_init
+        self.parts: dict[Assumption, object] = {}
+        self.watches = _watches(spec)
+
+    def part(self, a: Assumption):
+        from .encoding import encode_expr
+
+        if a not in self.parts:
+            self.parts[a] = self.game.translate(encode_expr(a.expr(self.spec), self.spec))
+        return self.parts[a]
+
+    def with_assumptions(self, assumptions):
+        return self.game.with_env_safety([self.part(a) for a in assumptions])
+
+    def solve(self, assumptions, *, complete: bool, start=None):
+        from .synth.gr1 import solve
+
+        return solve(self.with_assumptions(assumptions), robotics_init=self.robotics_init,
+                     stop_early=not complete, start=start)
+
+    def candidates(self, assumptions, solution, iteration: int) -> tuple[list[Assumption], int]:
+        """The candidates of the cut transitions of an unrealizable game with these assumptions, and
+        the size (BDD nodes) of the environment's moves they were read from."""
+        from .synth.cuts import cuts, environment_moves
+
+        game = self.with_assumptions(assumptions)
+        env = environment_moves(game, solution, tuple(w.input for w in self.watches),
+                                robotics_init=self.robotics_init)
+        found = cuts(game, env, self.watches)
+        return symbolic_candidates(self.spec, found, iteration), env.size()
+
+    def keeps_environment_moving(self, assumptions, candidates) -> bool:
+        """Whether adding `candidates` to `assumptions` leaves the environment a move in every state
+        where it had one (the question of `consistency.keeps_environment_moving`, in this game)."""
+        game = self.with_assumptions(assumptions)
+        bdd = game.bdd
+        rho = game.env_trans_all()
+        added = bdd.true
+        for c in candidates:
+            added &= self.part(c)
+        can = bdd.quantify(rho, game.xp)
+        still = bdd.quantify(rho & added, game.xp)
+        return (can & ~still) == bdd.false and game.env_init != bdd.false
+
+    def peak_nodes(self) -> int:
+        return self.game.peak_nodes()
+
+
+def _prune(game: _Game, kept: list[Assumption], Z) -> tuple[list[Assumption], list[Assumption]]:
+    """The assumptions left after dropping every one the others make unnecessary, and those dropped.
+
+    `never` ones are tried first (dropping them keeps the weaker `again` ones where both would do),
+    each kind newest first. A group is dropped whole when the rest stays realizable, else its halves
+    are tried in turn: most mined assumptions turn out unnecessary, and one realizable trial then drops
+    many. An assumption kept stays needed as more are dropped (fewer assumptions never help the
+    system), so every one left is needed given the others. Each trial starts νZ from the winning
+    region of the last realizable one (`Z`, of the game with `kept`): a trial only removes
+    assumptions, so its winning region lies within it."""
+    current = list(kept)
+    dropped: list[Assumption] = []
+
+    def drop(group: list[Assumption]) -> None:
+        nonlocal current, Z
+        if not group:
+            return
+        gone = set(group)
+        trial = [b for b in current if b not in gone]
+        attempt = game.solve(trial, complete=False, start=Z)
+        if attempt.realizable:
+            current, Z = trial, attempt.Z
+            dropped.extend(group)
+        elif len(group) > 1:
+            half = len(group) // 2
+            drop(group[:half])
+            drop(group[half:])
+
+    for kind in (NEVER, AGAIN):
+        drop([a for a in reversed(kept) if a.kind == kind])
+    return current, dropped
 
 
 def _with_assumptions(spec: Spec, assumptions, texts: Callable[[Assumption], str] | None) -> Spec:
@@ -151,100 +258,64 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
 
     t0 = time.perf_counter()
     say = progress or (lambda _msg: None)
-
-    def solve(s: Spec, **kw):
-        return synthesize(s, robotics_init=robotics_init, **kw)
-
-    result = solve(spec, counterstrategy=True)
-    realizable_before = result.realizable
-    say("realizable" if result.realizable else "unrealizable: mining deadlock assumptions")
+    game = _Game(spec, robotics_init)
+    solution = game.solve([], complete=True)
+    realizable_before = solution.realizable
+    say("realizable" if solution.realizable else "unrealizable: mining deadlock assumptions")
     kept: list[Assumption] = []
     rejected: list[tuple[Assumption, str]] = []
     tried: set[Assumption] = set()
     iterations = 0
     problem = None
-    while not result.realizable:
+    while not solution.realizable:
         if iterations >= max_iterations:
             problem = Diagnostic.error(
                 "E0903", f"no realizable revision within {max_iterations} iterations",
                 help=f"{len(kept)} assumption(s) were added so far; raise --max-iterations to go on")
             break
         iterations += 1
-        candidates = [c for c in cut_candidates(result.counterstrategy, spec, iterations) if c not in tried]
+        found, size = game.candidates(kept, solution, iterations)
+        candidates = [c for c in found if c not in tried]
         accepted: list[Assumption] = []
         for kind in (AGAIN, NEVER):
             batch = [c for c in candidates if c.kind == kind]
             tried.update(batch)
             if not batch:
                 continue
-            base = _with_assumptions(spec, kept, None)
-            if keeps_environment_moving(base, conj(c.expr(spec) for c in batch)).ok:
+            if game.keeps_environment_moving(kept, batch):
                 accepted = batch
             else:
                 for c in batch:
-                    verdict = keeps_environment_moving(_with_assumptions(spec, kept + accepted, None),
-                                                       c.expr(spec))
-                    if verdict.ok:
+                    if game.keeps_environment_moving(kept + accepted, [c]):
                         accepted.append(c)
                     else:
-                        rejected.append((c, verdict.reason))
+                        rejected.append((c, "it leaves the environment no legal move in some state"))
             if accepted:
                 break
-        size = len(result.counterstrategy)
-        say(f"iteration {iterations}: {len(candidates)} new candidate(s) from a counterstrategy of "
-            f"{size:,} states, {len(accepted)} added")
+        say(f"iteration {iterations}: {len(candidates)} new candidate(s) from the environment's moves "
+            f"({size:,} BDD nodes), {len(accepted)} added")
         if not accepted:
             problem = _diagnose(spec, robotics_init, rejected)
             break
         kept += accepted
-        result = solve(_with_assumptions(spec, kept, None), counterstrategy=True)
-        say(f"iteration {iterations}: " + ("realizable" if result.realizable else "still unrealizable"))
+        solution = game.solve(kept, complete=True)
+        say(f"iteration {iterations}: " + ("realizable" if solution.realizable else "still unrealizable"))
 
     pruned: list[Assumption] = []
-    if result.realizable and prune and kept:
-        trials = _Trials(spec, kept, robotics_init)
-        everything = trials.realizable(kept)   # also the warm start of the first trial
-        assert everything, "the revised spec was realizable"
-        # `never` ones first: dropping them keeps the weaker `again` ones where both would do
-        order = [a for a in reversed(kept) if a.kind == NEVER] + [a for a in reversed(kept) if a.kind == AGAIN]
-        for a in order:
-            trial = [b for b in kept if b != a]
-            if trials.realizable(trial):
-                kept = trial
-                pruned.append(a)
+    if solution.realizable and prune and kept:
+        kept, pruned = _prune(game, kept, solution.Z)
         if pruned:
             say(f"pruned {len(pruned)} assumption(s) the others make unnecessary")
+    if kept:
+        # z3 certifies what the game decided: the kept set lies within every accepted batch, so it
+        # keeps the environment moving if they did
+        verdict = keeps_environment_moving(spec, conj(a.expr(spec) for a in kept))
+        assert verdict.ok, f"z3 finds the mined assumptions stop the environment: {verdict.reason}"
     final = _with_assumptions(spec, kept, describe)
-    if pruned:   # `result` is of the spec before pruning; provenance notes alone change nothing
-        result = solve(final)
+    result = synthesize(final, robotics_init=robotics_init)
+    assert result.realizable == solution.realizable or problem is not None, "one game, one answer"
     return Revision(final, realizable_before, result.realizable, iterations, tuple(kept), tuple(rejected),
                     tuple(pruned), result, problem, time.perf_counter() - t0)
-
-
-class _Trials:
-    """Realizability of the spec under subsets of a set of assumptions, in one BDD manager: the game
-    is built once, each assumption translated once, and each νZ starts from the winning region of the
-    last realizable trial. Valid when every trial's set is within that trial's set (pruning only
-    removes), since a weaker environment has a smaller winning region."""
-
-    def __init__(self, spec: Spec, assumptions, robotics_init: bool):
-        from .encoding import encode_expr, encode_spec
-        from .synth.bdd import Game
-
-        boolean = spec if all(v.is_bool for v in spec.variables) else encode_spec(spec)
-        self.game = Game.build(boolean)
-        self.parts = {a: self.game.translate(encode_expr(a.expr(spec), spec)) for a in assumptions}
-        self.robotics_init = robotics_init
-        self.Z = None
-
-    def realizable(self, subset) -> bool:
-        from .synth.gr1 import solve
-
-        game = self.game.with_env_safety([self.parts[a] for a in subset])
-        solution = solve(game, robotics_init=self.robotics_init, start=self.Z)
-        if solution.realizable:
-            self.Z = solution.Z
-        return solution.realizable
 
 
 # ------------------------------------------------------------------------------------ diagnosis

@@ -95,7 +95,8 @@ def test_examples_are_realizable_after_revision_with_checked_strategies(name):
     if r.assumptions:
         assert RED in colours.values() or YELLOW in colours.values()
         assert all(a.kind in (NEVER, AGAIN) for a in r.assumptions)
-        assert any("the hall moving toward the living room" in sentence(a) for a in r.assumptions) \
+        # the paper's example of Sect. 3.1 is of this shape: a robot in the hall, heading for a room
+        assert any("is in the hall moving toward the" in sentence(a) for a in r.assumptions) \
             or name != "garbage_collection"
 
 
@@ -261,3 +262,50 @@ def test_explain_writes_the_recovering_strategy(capsys, tmp_path):
     data = json.loads(out)
     assert data["strategy_checked"] is True and data["recovery_edges"] > 0
     assert json.loads(target.read_text())["recovery"] is True
+
+
+# ------------------------------------------------------------------------------------ symbolic mining
+
+def test_every_mined_assumption_of_ring5_is_needed():
+    compiled, r = revised(str(EXAMPLES / "ring5" / "ring5.rml"))
+    assert r.realizable and r.assumptions
+    for a in r.assumptions:
+        rest = [b.formula(compiled.spec) for b in r.assumptions if b != a]
+        assert not synthesize(compiled.spec.with_added(env_safety=rest)).realizable, sentence(a)
+
+
+@pytest.mark.parametrize("path", [CORRIDOR / "corridor.rml", EXAMPLES / "ring5" / "ring5.rml"])
+def test_the_environments_moves_are_legal_and_keep_it_winning(path):
+    from rmc.compiler.revise import _Game
+    from rmc.compiler.synth.cuts import environment_moves
+
+    spec = compile_spec(path).spec
+    game = _Game(spec, False)
+    solution = game.solve([], complete=True)
+    assert not solution.realizable
+    g = game.game
+    env = environment_moves(g, solution, tuple(w.input for w in game.watches))
+    bdd = g.bdd
+    rho_e, rho_s = g.env_trans_all(), g.sys_trans_all()
+    some = bdd.false
+    for row in env.moves:
+        for m in row:
+            assert (m & ~(env.W & rho_e)) == bdd.false          # legal moves from the env's region
+            assert (m & rho_s & ~g.prime(env.W)) == bdd.false    # every legal answer stays in it
+            some |= m
+    assert some != bdd.false
+    # the environment's winning initial states move
+    start = g.env_init & ~bdd.quantify(g.sys_init & ~env.W, g.y) & g.sys_init
+    assert (start & ~bdd.quantify(some, g.xp)) == bdd.false
+
+
+def test_symbolic_cuts_of_the_corridor_are_the_robots_own_deadlocks():
+    from rmc.compiler.revise import _Game
+
+    spec = compile_spec(CORRIDOR / "corridor.rml").spec
+    game = _Game(spec, False)
+    candidates, size = game.candidates([], game.solve([], complete=True), 1)
+    assert size > 0 and candidates
+    assert all(a.blocked == "bot.blocked" and a.robots[0].robot == "bot" for a in candidates)
+    m = spec.motion
+    assert all(s.target in m.slots(s.region) for a in candidates for s in a.robots)

@@ -1,0 +1,239 @@
+"""Cut transitions of Eq. (6) computed symbolically from the environment's fixpoint (Algorithm 1).
+
+References
+----------
+- J. A. DeCastro, J. Alonso-Mora, V. Raman, D. Rus, H. Kress-Gazit, *Collision-Free Reactive
+  Mission and Motion Planning for Multi-Robot Systems*, ISRR 2015, Sect. 4.2, Algorithm 1, Eq. (6):
+  the counterstrategy's transitions (p, q) on which the environment raises a deadlock input.
+- R. Bloem et al., *Synthesis of Reactive(1) Designs*, JCSS 78(3), 2012, Sect. 4: the environment's
+  winning region W (the complement of the system's Z) and its ranking (`counter.env_solve`).
+
+Instead of listing an explicit counterstrategy and walking its nodes, the moves of every
+counterstrategy of the ranking kind `counter` builds are taken at once, as a BDD over (x, y, x'):
+
+- from a state of W with an input the system cannot answer, that input (a dead end);
+- else, from a state in ring r of the attractor X[j][i] of level L, every legal input after which
+  every legal answer of the system lands in `((¬G_j ∨ Z_(L-1)') ∧ Y_j' ∧ (A_i ∨ X[r-1]'))`: the
+  moves ecpre keeps inside the ranking (the explicit counterstrategy takes one of them);
+
+restricted to the states those moves reach from the environment's winning initial states. A cut
+transition is such a move that raises a deadlock input x (¬x ∧ x') while the robots of x stay in
+their regions. The cuts are projected (∃) onto the motion state of those robots — region, target,
+and whether some deadlock memory is set — and read off the cubes of the projection. The cost follows
+the size of the BDDs, not the number of states of a counterstrategy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .bdd import Function, Game
+from .counter import env_solve
+from .gr1 import Solution
+
+
+@dataclass(frozen=True)
+class WatchedRobot:
+    """One robot of a deadlock input: the spec bits of its region, target and memories."""
+
+    name: str
+    region: tuple[str, ...]
+    target: tuple[str, ...]
+    memory: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Watch:
+    """A deadlock input (its spec bit) and the robots it concerns."""
+
+    input: str
+    robots: tuple[WatchedRobot, ...]
+
+
+@dataclass(frozen=True)
+class Cut:
+    """The motion state of a set of cut transitions: per named robot, its region and target bits
+    (bit 0 first) and whether it remembers a deadlock; `goals`: the system goals kept unmet there."""
+
+    input: str
+    robots: tuple[tuple[str, tuple[bool, ...], tuple[bool, ...], bool], ...]
+    goals: tuple[int, ...]
+
+
+@dataclass
+class EnvironmentMoves:
+    """The environment's winning region W and, per strategy memory (j, i) — the system goal kept
+    unmet and the environment goal pursued — the moves (over current bits and next inputs) of the
+    ranking counterstrategies from the states they reach with that memory (`moves[j][i]`)."""
+
+    W: Function
+    moves: list[list[Function]]
+
+    def size(self) -> int:
+        return sum(len(m) for row in self.moves for m in row)
+
+
+def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str, ...] = (), *,
+                      robotics_init: bool = False) -> EnvironmentMoves:
+    """The moves described in the module docstring, for an unrealizable game whose `solution` is
+    complete (its Z exact). The environment's strategy memory is kept exactly, as the explicit
+    counterstrategy keeps it (`counter`): a state of level L is played for the goal j it was played
+    for while it stays in Y_j of its level (else the first j whose Y holds it), and the environment
+    goal i advances past every A_i an edge meets. Where a state offers a ranking move that raises
+    none of `deadlock_inputs` (spec bits), only such moves are kept: a deadlock the environment does
+    not need there is no cut; along those moves the ranking still makes progress, so a deadlock is
+    raised exactly where the environment cannot win without one."""
+    assert solution.complete and not solution.realizable, "a complete solution of an unrealizable game"
+    bdd = game.bdd
+    W, levels = env_solve(game, ~solution.Z)
+    n_j, n_i = len(game.sys_goals), len(game.env_goals)
+    rho_e = game.env_trans_all()
+    rho_s = game.sys_trans_all()
+    dead = rho_e & ~game.sys_step(bdd.true)          # inputs the system cannot answer at all
+    has_dead = bdd.quantify(W & dead, game.xp)
+    quiet = bdd.true
+    for x in deadlock_inputs:
+        current, following = game.names[x]
+        quiet &= bdd.var(current) | ~bdd.var(following)
+
+    # the ranking moves of each memory (j, i), from every state of W
+    strategy = [[W & dead for _i in range(n_i)] for _j in range(n_j)]
+    for level in levels:
+        below_p = game.prime(level.below)
+        for j, G in enumerate(game.sys_goals):
+            Y = level.Y[j] & ~level.below & ~has_dead
+            escape = (~G | below_p) & game.prime(level.Y[j])
+            for i, A in enumerate(game.env_goals):
+                rings = level.X[j][i]
+                for r in range(1, len(rings)):
+                    cell = rings[r] & ~rings[r - 1] & Y
+                    if cell != bdd.false:
+                        target = escape & (A | game.prime(rings[r - 1]))
+                        strategy[j][i] |= cell & rho_e & ~game.sys_step(~target)
+    for row in strategy:
+        for i, m in enumerate(row):
+            row[i] = m & (quiet | ~bdd.quantify(m & quiet, game.xp))
+
+    # where each state of W is played: its level, and the first goal whose Y holds it there
+    at_level, first_goal = [], []
+    for level in levels:
+        here = bdd.false
+        for Y in level.Y:
+            here |= Y
+        here &= ~level.below
+        at_level.append(here)
+        taken = bdd.false
+        firsts = []
+        for Y in level.Y:
+            firsts.append(here & Y & ~taken)
+            taken |= Y
+        first_goal.append(firsts)
+    if robotics_init:
+        start = game.env_init & game.sys_init & W
+    else:
+        start = game.env_init & ~bdd.quantify(game.sys_init & ~W, game.y) & game.sys_init
+    reached = [[bdd.false] * n_i for _j in range(n_j)]
+    frontier = [[bdd.false] * n_i for _j in range(n_j)]
+    for L in range(len(levels)):
+        for j in range(n_j):
+            frontier[j][0] |= start & first_goal[L][j]
+    current = set(game.x) | set(game.y)
+    env_goal_edges = [game.env_goals[i] for i in range(n_i)]
+    while any(f != bdd.false for row in frontier for f in row):
+        for j in range(n_j):
+            for i in range(n_i):
+                reached[j][i] |= frontier[j][i]
+        following = [[bdd.false] * n_i for _j in range(n_j)]
+        for j in range(n_j):
+            for i in range(n_i):
+                if frontier[j][i] == bdd.false:
+                    continue
+                edges = frontier[j][i] & strategy[j][i] & rho_s
+                # the next environment goal: past every A an edge meets, starting at i
+                passed = bdd.true
+                for k in range(n_i + 1):
+                    nxt = (i + k) % n_i
+                    if k < n_i:
+                        part = edges & passed & ~env_goal_edges[nxt] if k else edges & ~env_goal_edges[i]
+                        passed = passed & env_goal_edges[nxt]
+                    else:
+                        part = edges & passed
+                        nxt = i
+                    if part == bdd.false:
+                        continue
+                    succ = game.unprime(bdd.quantify(part, current))
+                    for L in range(len(levels)):
+                        there = succ & at_level[L]
+                        if there == bdd.false:
+                            continue
+                        stays = there & levels[L].Y[j]
+                        following[j][nxt] |= stays
+                        rest = there & ~stays
+                        for jj in range(n_j):
+                            following[jj][nxt] |= rest & first_goal[L][jj]
+        frontier = [[following[j][i] & ~reached[j][i] for i in range(n_i)] for j in range(n_j)]
+    moves = [[reached[j][i] & strategy[j][i] for i in range(n_i)] for j in range(n_j)]
+    return EnvironmentMoves(W, moves)
+
+
+def cuts(game: Game, env: EnvironmentMoves, watches: tuple[Watch, ...]) -> list[Cut]:
+    """The cut transitions of each watched deadlock input, projected onto the motion state of its
+    robots: for each assignment of "remembers" to the robots, the robots named are those that
+    remember (all of them when none does), as in `revise.cut_candidates`; `goals` are the memories'
+    system goals j of the cuts with that motion state."""
+    bdd = game.bdd
+    cur = {b: names[0] for b, names in game.names.items()}
+    nxt = {b: names[1] for b, names in game.names.items()}
+    by_goal = []
+    for row in env.moves:
+        u = bdd.false
+        for m in row:
+            u |= m
+        by_goal.append(u)
+    everything = bdd.false
+    for u in by_goal:
+        everything |= u
+    out: list[Cut] = []
+    for w in watches:
+        stay = bdd.true
+        for r in w.robots:
+            for b in r.region:
+                stay &= bdd.var(cur[b]).equiv(bdd.var(nxt[b]))
+        rising = ~bdd.var(cur[w.input]) & bdd.var(nxt[w.input])
+        C = everything & rising & stay
+        if C == bdd.false:
+            continue
+        remembers = []
+        for r in w.robots:
+            some = bdd.false
+            for y in r.memory:
+                some |= bdd.var(cur[y])
+            remembers.append(some)
+        n = len(w.robots)
+        for flags in range(1 << n):
+            chosen = tuple(bool(flags >> k & 1) for k in range(n))
+            part = C
+            for k in range(n):
+                part &= remembers[k] if chosen[k] else ~remembers[k]
+            if part == bdd.false:
+                continue
+            named = [k for k in range(n) if chosen[k]] or list(range(n))
+            keep = [cur[b] for k in named for b in w.robots[k].region + w.robots[k].target]
+            projected = bdd.quantify(part, set(bdd.support(part)) - set(keep))
+            for model in sorted(_cubes(bdd, projected, keep)):
+                cube = bdd.cube(dict(zip(keep, model)))
+                goals = tuple(j for j, u in enumerate(by_goal) if (part & cube & u) != bdd.false)
+                robots, at = [], 0
+                for k in named:
+                    r = w.robots[k]
+                    region = model[at:at + len(r.region)]
+                    target = model[at + len(r.region):at + len(r.region) + len(r.target)]
+                    at += len(r.region) + len(r.target)
+                    robots.append((r.name, region, target, chosen[k]))
+                out.append(Cut(w.input, tuple(robots), goals))
+    return out
+
+
+def _cubes(bdd, u: Function, names: list[str]) -> list[tuple[bool, ...]]:
+    """Every assignment of `names` (in that order) satisfying u, whose support lies within them."""
+    return [tuple(bool(m[v]) for v in names) for m in bdd.pick_iter(u, care_vars=set(names))]
