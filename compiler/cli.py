@@ -134,13 +134,21 @@ def _progress(args):
 def _revise(compiled, args):
     """Algorithm 1 on a compiled mission, with a spinner; the revision and the check fields."""
     from .explain import sentence
-    from .revise import DEFAULT_MAX_ITERATIONS, revise
+    from .revise import DEFAULT_MAX_ITERATIONS, RevisionInterrupted, revise
 
     status, progress = _progress(args)
     try:
         revision = revise(compiled.spec, robotics_init=args.robotics_init,
                           max_iterations=getattr(args, "max_iterations", None) or DEFAULT_MAX_ITERATIONS,
                           progress=progress, describe=sentence)
+    except RevisionInterrupted as stop:
+        if status is not None:
+            status.stop()
+            status = None
+        print(f"{stop}; {len(stop.assumptions)} assumption(s) mined so far (not pruned):", file=sys.stderr)
+        for a in stop.assumptions:
+            print(f"  {sentence(a)}", file=sys.stderr)
+        raise KeyboardInterrupt from None
     finally:
         if status is not None:
             status.stop()

@@ -110,6 +110,15 @@ class Revision:
 Progress = Callable[[str], None]
 
 
+class RevisionInterrupted(KeyboardInterrupt):
+    """The revision was interrupted (Ctrl-C); carries what was mined so far."""
+
+    def __init__(self, iterations: int, assumptions: tuple[Assumption, ...]):
+        super().__init__(f"revision interrupted in iteration {iterations}")
+        self.iterations = iterations
+        self.assumptions = assumptions
+
+
 def _watches(spec: Spec):
     """The deadlock inputs of `spec` and the bits of their robots' motion state, for `synth.cuts`."""
     from .encoding import bit_names
@@ -267,45 +276,48 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
     tried: set[Assumption] = set()
     iterations = 0
     problem = None
-    while not solution.realizable:
-        if iterations >= max_iterations:
-            problem = Diagnostic.error(
-                "E0903", f"no realizable revision within {max_iterations} iterations",
-                help=f"{len(kept)} assumption(s) were added so far; raise --max-iterations to go on")
-            break
-        iterations += 1
-        found, size = game.candidates(kept, solution, iterations)
-        candidates = [c for c in found if c not in tried]
-        accepted: list[Assumption] = []
-        for kind in (AGAIN, NEVER):
-            batch = [c for c in candidates if c.kind == kind]
-            tried.update(batch)
-            if not batch:
-                continue
-            if game.keeps_environment_moving(kept, batch):
-                accepted = batch
-            else:
-                for c in batch:
-                    if game.keeps_environment_moving(kept + accepted, [c]):
-                        accepted.append(c)
-                    else:
-                        rejected.append((c, "it leaves the environment no legal move in some state"))
-            if accepted:
+    try:
+        while not solution.realizable:
+            if iterations >= max_iterations:
+                problem = Diagnostic.error(
+                    "E0903", f"no realizable revision within {max_iterations} iterations",
+                    help=f"{len(kept)} assumption(s) were added so far; raise --max-iterations to go on")
                 break
-        say(f"iteration {iterations}: {len(candidates)} new candidate(s) from the environment's moves "
-            f"({size:,} BDD nodes), {len(accepted)} added")
-        if not accepted:
-            problem = _diagnose(spec, robotics_init, rejected)
-            break
-        kept += accepted
-        solution = game.solve(kept, complete=True)
-        say(f"iteration {iterations}: " + ("realizable" if solution.realizable else "still unrealizable"))
+            iterations += 1
+            found, size = game.candidates(kept, solution, iterations)
+            candidates = [c for c in found if c not in tried]
+            accepted: list[Assumption] = []
+            for kind in (AGAIN, NEVER):
+                batch = [c for c in candidates if c.kind == kind]
+                tried.update(batch)
+                if not batch:
+                    continue
+                if game.keeps_environment_moving(kept, batch):
+                    accepted = batch
+                else:
+                    for c in batch:
+                        if game.keeps_environment_moving(kept + accepted, [c]):
+                            accepted.append(c)
+                        else:
+                            rejected.append((c, "it leaves the environment no legal move in some state"))
+                if accepted:
+                    break
+            say(f"iteration {iterations}: {len(candidates)} new candidate(s) from the environment's moves "
+                f"({size:,} BDD nodes), {len(accepted)} added")
+            if not accepted:
+                problem = _diagnose(spec, robotics_init, rejected)
+                break
+            kept += accepted
+            solution = game.solve(kept, complete=True)
+            say(f"iteration {iterations}: " + ("realizable" if solution.realizable else "still unrealizable"))
 
-    pruned: list[Assumption] = []
-    if solution.realizable and prune and kept:
-        kept, pruned = _prune(game, kept, solution.Z)
-        if pruned:
-            say(f"pruned {len(pruned)} assumption(s) the others make unnecessary")
+        pruned: list[Assumption] = []
+        if solution.realizable and prune and kept:
+            kept, pruned = _prune(game, kept, solution.Z)
+            if pruned:
+                say(f"pruned {len(pruned)} assumption(s) the others make unnecessary")
+    except KeyboardInterrupt:
+        raise RevisionInterrupted(iterations, tuple(kept)) from None
     if kept:
         # z3 certifies what the game decided: the kept set lies within every accepted batch, so it
         # keeps the environment moving if they did

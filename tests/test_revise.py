@@ -309,3 +309,25 @@ def test_symbolic_cuts_of_the_corridor_are_the_robots_own_deadlocks():
     assert all(a.blocked == "bot.blocked" and a.robots[0].robot == "bot" for a in candidates)
     m = spec.motion
     assert all(s.target in m.slots(s.region) for a in candidates for s in a.robots)
+
+
+def test_an_interrupt_stops_the_revision_with_what_was_mined(monkeypatch, capsys):
+    from rmc.compiler import revise as revision
+
+    calls = []
+    original = revision._Game.candidates
+
+    def candidates(self, *args):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return original(self, *args)
+
+    monkeypatch.setattr(revision._Game, "candidates", candidates)
+    compiled = compile_spec(CORRIDOR / "corridor.rml")
+    with pytest.raises(revision.RevisionInterrupted) as stop:
+        revise(compiled.spec)
+    assert stop.value.iterations == 2 and stop.value.assumptions
+    calls.clear()
+    code, out, err = run(capsys, "check", CORRIDOR / "corridor.rml")
+    assert code == 130 and "mined so far" in err and "Deadlock should not occur" in err
