@@ -19,6 +19,9 @@ the seconds of one synthesis of the final revised spec (the ratio of the two is 
 costs beyond solving once), the peak number of live BDD nodes, the process's peak memory and its wall
 time. With `SLUGS=/path/to/slugs` set, slugs decides the exported revised spec right after
 (`rmc export --revised`), and the row gets slugs's time and the ratio rmc/slugs of the synthesis.
+`--against DIR` runs every row a second time, right after, with another rmc (DIR holds an `rmc`
+package, e.g. a worktree of an earlier commit checked out as DIR/rmc), and adds its revision time and
+the ratio of the two, measured side by side.
 """
 
 from __future__ import annotations
@@ -100,11 +103,13 @@ class Family:
         return "\n".join(lines) + "\n"
 
 
-def run_process(argv: list[str], cwd: Path, timeout: float) -> tuple[int | None, str, float, int]:
+def run_process(argv: list[str], cwd: Path, timeout: float, env: dict | None = None
+                ) -> tuple[int | None, str, float, int]:
     """Exit code (None on timeout), output, wall seconds, peak memory of the process (bytes)."""
     with tempfile.TemporaryFile() as log:
         start = time.perf_counter()
-        proc = subprocess.Popen(argv, cwd=cwd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        proc = subprocess.Popen(argv, cwd=cwd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
+                                env=env)
         code: int | None = None
         while True:
             pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
@@ -122,7 +127,7 @@ def run_process(argv: list[str], cwd: Path, timeout: float) -> tuple[int | None,
         return code, log.read().decode("utf-8", "replace"), seconds, usage.ru_maxrss * 1024
 
 
-def measure(family: Family, timeout: float, slugs: str | None) -> dict:
+def measure(family: Family, timeout: float, slugs: str | None, against: str | None = None) -> dict:
     row: dict = {"family": family.name, "kind": family.kind, "size": family.size, "robots": family.robots,
                  "obstacles": family.obstacles, "sensors": family.sensors, "regions": len(family.cells())}
     with tempfile.TemporaryDirectory(prefix="rmc-scaling-") as tmp:
@@ -149,6 +154,20 @@ def measure(family: Family, timeout: float, slugs: str | None) -> dict:
             row["status"] = summary["problem"].splitlines()[0][:120]
         if row.get("revision_seconds") is not None and row.get("synthesis_seconds"):
             row["revision_ratio"] = round(row["revision_seconds"] / max(row["synthesis_seconds"], 1e-3), 1)
+        if against:
+            env = {**os.environ, "PYTHONPATH": against}
+            code, out, wall, _peak = run_process([sys.executable, "-m", "rmc", "check", str(mission), "--json"],
+                                                 folder, timeout, env)
+            try:
+                before = json.loads(out[out.index("{"):]) if code is not None else None
+            except ValueError:
+                before = None
+            row["before_revision_seconds"] = before.get("revision_seconds") if before else None
+            row["before_revisions"] = before.get("revisions") if before else None
+            if before and row.get("revision_seconds"):
+                row["speedup"] = round(before["revision_seconds"] / max(row["revision_seconds"], 1e-3), 1)
+            elif before is None:
+                row["before_revision_seconds"] = f"> {timeout:g}" if code is None else f"exit {code}"
         if slugs and summary.get("realizable"):
             spec = folder / "revised.slugsin"
             export = run_process([sys.executable, "-m", "rmc", "export", str(mission), "--revised", "--format",
@@ -185,6 +204,9 @@ COLUMNS = [("family", "family"), ("propositions", "props"), ("iterations", "iter
 
 def table(rows: list[dict]) -> str:
     cols = list(COLUMNS)
+    if any("before_revision_seconds" in r for r in rows):
+        cols[-1:-1] = [("before_revisions", "mined before"), ("before_revision_seconds", "revision s before"),
+                       ("speedup", "speed-up")]
     if any("slugs_seconds" in r for r in rows):
         cols[-1:-1] = [("slugs_seconds", "slugs s"), ("rmc_over_slugs", "rmc/slugs")]
     lines = ["| " + " | ".join(h for _k, h in cols) + " |", "|" + "---|" * len(cols)]
@@ -232,13 +254,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="1-2 robots, 2x2 and 3x3 grids, rings of 4 and 8")
     parser.add_argument("--json", metavar="OUT", help="write the rows as JSON")
     parser.add_argument("--plot", metavar="OUT", help="plot time against robots × regions")
+    parser.add_argument("--against", metavar="DIR", help="also run each row with the rmc package in DIR")
     args = parser.parse_args(argv)
     if args.quick:
         args.robots, args.grids, args.rings = "1,2", "2,3", "4,8"
     slugs = os.environ.get("SLUGS")
     rows = []
     for family in families(args):
-        row = measure(family, args.timeout, slugs)
+        row = measure(family, args.timeout, slugs, args.against)
         rows.append(row)
         print(f"{row['family']}: {row.get('status')} in {row['wall_seconds']} s", file=sys.stderr, flush=True)
     print(table(rows))

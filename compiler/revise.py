@@ -175,6 +175,7 @@ class _Game:
         self.robotics_init = robotics_init
         self.parts: dict[Assumption, object] = {}
         self.watches = _watches(spec)
+        self.lost: int | None = None
 
     def part(self, a: Assumption):
         from .encoding import encode_expr
@@ -187,10 +188,14 @@ class _Game:
         return self.game.with_env_safety([self.part(a) for a in assumptions])
 
     def solve(self, assumptions, *, complete: bool, start=None):
+        """Solve with these assumptions; an incomplete solve starts with the goal that lost the last
+        one that stopped early (pruning trials often fail on the same goal)."""
         from .synth.gr1 import solve
 
-        return solve(self.with_assumptions(assumptions), robotics_init=self.robotics_init,
-                     stop_early=not complete, start=start)
+        solution = solve(self.with_assumptions(assumptions), robotics_init=self.robotics_init,
+                         stop_early=not complete, start=start, first_goal=None if complete else self.lost)
+        self.lost = solution.stats.get("lost_at_goal", self.lost)
+        return solution
 
     def candidates(self, assumptions, solution, iteration: int) -> tuple[list[Assumption], int]:
         """The candidates of the cut transitions of an unrealizable game with these assumptions, and
@@ -224,17 +229,28 @@ def _prune(game: _Game, kept: list[Assumption], Z) -> tuple[list[Assumption], li
     """The assumptions left after dropping every one the others make unnecessary, and those dropped.
 
     `never` ones are tried first (dropping them keeps the weaker `again` ones where both would do),
-    each kind newest first. A group is dropped whole when the rest stays realizable, else its halves
-    are tried in turn: most mined assumptions turn out unnecessary, and one realizable trial then drops
-    many. An assumption kept stays needed as more are dropped (fewer assumptions never help the
-    system), so every one left is needed given the others. Each trial starts νZ from the winning
-    region of the last realizable one (`Z`, of the game with `kept`): a trial only removes
-    assumptions, so its winning region lies within it."""
+    each kind newest first. First, and after every drop, the assumptions that forbid nothing the
+    environment could do in a play the system can keep in its winning region are dropped without
+    solving (`_unused`). Then a group is dropped whole when the rest stays realizable, else its halves
+    are tried in turn: one realizable trial then drops many. An assumption kept stays needed as more
+    are dropped (fewer assumptions never help the system), so every one left is needed given the
+    others. Each trial starts νZ from `Z`, which contains the winning region of every trial: a trial
+    only removes assumptions, so its winning region lies within the last realizable one's."""
+    order = [a for a in reversed(kept) if a.kind == NEVER] + [a for a in reversed(kept) if a.kind == AGAIN]
     current = list(kept)
     dropped: list[Assumption] = []
 
+    def sweep() -> None:
+        nonlocal current
+        unused = _unused(game, current, [a for a in order if a in current], Z)
+        if unused:
+            gone = set(unused)
+            current = [b for b in current if b not in gone]
+            dropped.extend(unused)
+
     def drop(group: list[Assumption]) -> None:
         nonlocal current, Z
+        group = [a for a in group if a in current]
         if not group:
             return
         gone = set(group)
@@ -243,14 +259,50 @@ def _prune(game: _Game, kept: list[Assumption], Z) -> tuple[list[Assumption], li
         if attempt.realizable:
             current, Z = trial, attempt.Z
             dropped.extend(group)
+            sweep()
         elif len(group) > 1:
             half = len(group) // 2
             drop(group[:half])
             drop(group[half:])
 
+    sweep()
     for kind in (NEVER, AGAIN):
-        drop([a for a in reversed(kept) if a.kind == kind])
+        drop([a for a in order if a.kind == kind])
     return current, dropped
+
+
+def _unused(game: _Game, current: list[Assumption], candidates: list[Assumption], Z) -> list[Assumption]:
+    """Assumptions of `candidates` (in order, greedily) that can be dropped from `current` together
+    without a solve: from every state of the plays where the system keeps to `Z` (a superset of the
+    winning region of `current`, which its winning strategy never leaves), starting from the initial
+    states, they forbid no move the others allow. Those plays then stay what they were, so the
+    strategy that won still wins."""
+    g = game.with_assumptions(current)
+    bdd = g.bdd
+    rho_e = g.env_trans_all()
+    Zp = g.prime(Z)
+    moves = g.sys_trans_all() & Zp
+    reached = frontier = g.env_init & g.sys_init & Z
+    here = set(g.x) | set(g.y)
+    while frontier != bdd.false:
+        image = g.unprime(bdd.quantify(frontier & rho_e & moves, here))
+        frontier = image & ~reached
+        reached |= frontier
+    base = reached & game.game.env_trans_all()
+    chosen: list[Assumption] = []
+    forbidden = bdd.true        # the conjunction of the chosen ones
+    for a in candidates:
+        trial = forbidden & game.part(a)
+        allowed = base
+        for b in current:
+            if b is not a and b not in chosen:
+                allowed &= game.part(b)
+                if allowed == bdd.false:
+                    break
+        if (allowed & ~trial) == bdd.false:
+            chosen.append(a)
+            forbidden = trial
+    return chosen
 
 
 def _with_assumptions(spec: Spec, assumptions, texts: Callable[[Assumption], str] | None) -> Spec:

@@ -331,3 +331,19 @@ def test_an_interrupt_stops_the_revision_with_what_was_mined(monkeypatch, capsys
     calls.clear()
     code, out, err = run(capsys, "check", CORRIDOR / "corridor.rml")
     assert code == 130 and "mined so far" in err and "Deadlock should not occur" in err
+
+
+def test_pruning_without_solving_drops_only_what_no_play_of_the_system_meets():
+    from rmc.compiler import revise as revision
+
+    compiled = compile_spec(EXAMPLES / "ring5" / "ring5.rml")
+    game = revision._Game(compiled.spec, False)
+    kept, solution = [], game.solve([], complete=True)
+    while not solution.realizable:
+        found, _size = game.candidates(kept, solution, 1)
+        kept += [c for c in found if c not in kept]
+        solution = game.solve(kept, complete=True)
+    unused = revision._unused(game, kept, list(kept), solution.Z)
+    assert unused and len(unused) < len(kept)
+    rest = [a for a in kept if a not in unused]
+    assert game.solve(rest, complete=True).realizable

@@ -72,7 +72,8 @@ def initial_ok(game: Game, Z: Function, robotics_init: bool) -> bool:
 
 
 def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
-          stop_early: bool = True, recycle: bool = True, start: Function | None = None) -> Solution:
+          stop_early: bool = True, recycle: bool = True, start: Function | None = None,
+          first_goal: int | None = None) -> Solution:
     """The system's winning region (Eq. (1) of BJPPS 2012, transition-based as slugs).
 
     With `rings`, keep the Y and X iterates of the last Z iteration (the strategy's memory).
@@ -82,6 +83,9 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
     environment assumption (more env safety) contains this game's, and every Y_j of this game at it
     lies within it, so the iteration from there reaches the same greatest fixpoint, usually sooner
     (Browne et al.).
+    `first_goal` is the system goal processed first in each Z pass (without `rings`): with
+    `stop_early`, the goal that lost an initial state in a similar game (`stats["lost_at_goal"]`)
+    usually loses it again at once. The order changes the iterates, not the fixpoint.
     """
     bdd = game.bdd
     prime = game.prime
@@ -92,13 +96,18 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
     t0 = time.perf_counter()
 
     Z = true if start is None else start
+    order = list(range(len(game.sys_goals)))
+    if first_goal is not None and not rings and 0 <= first_goal < len(order):
+        order.remove(first_goal)
+        order.insert(0, first_goal)
     # previous pass: per goal j, (rows of X per m, whether the last row used the final Y of j)
     previous: list[tuple[list[list[Function]], bool] | None] = [None] * len(game.sys_goals)
     while True:
         stats["z_iterations"] += 1
         changed = False
         pass_rings: list[Rings] = []
-        for j, G in enumerate(game.sys_goals):
+        for j in order:
+            G = game.sys_goals[j]
             goal_reached = G & prime(Z)
             old = previous[j] if recycle else None
             Y = false
@@ -152,6 +161,7 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
                 if stop_early and not initial_ok(game, Z, robotics_init):
                     stats["solve_seconds"] = time.perf_counter() - t0
                     stats["stopped_early"] = True
+                    stats["lost_at_goal"] = j
                     return Solution(Z, False, False, None, stats)
         if not changed:
             break
