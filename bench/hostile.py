@@ -214,7 +214,7 @@ def slugsin(folder: Path) -> list[str]:
 
 
 def surrogate(folder: Path) -> list[str]:
-    (folder / "s.ltl").write_bytes(b"env bool x\nsys bool \"\\udc80\"\n")
+    (folder / "s.ltl").write_text('spec s\ninput "\\udc80"\nsys safety:\n  []("\\udc80")\n', encoding="utf-8")
     return rmc("synth", str(folder / "s.ltl"))
 
 
@@ -280,10 +280,11 @@ CASES = [
     Case("package: an edited initial state", "5", corrupt("initial"), expect="initial"),
     Case("4,000 lines with an unclosed (", "6", unclosed(4000), expect="E0004"),
     Case("8,000 lines with an unclosed (", "6", unclosed(8000), expect="E0004"),
-    Case("export of 40 robots", "6", robots(40), code=0),
-    Case("export of 100 robots", "6", robots(100), code=0),
+    Case("export of 32 robots (the most a mission may have)", "6", robots(32), code=0),
+    Case("export of 40 robots", "6", robots(40), expect="E0006"),
+    Case("export of 100 robots", "6", robots(100), expect="E0006"),
     Case("1,000 regions", "6", regions(1000), code=0),
-    Case("a 7 MB name", "6", long_name),
+    Case("a 7 MB name", "6", long_name, expect="E0006"),
     Case("--obstacles 1000000", "6", simulate("--obstacles", "1000000", "--duration", "1")),
     Case("sensor value 'false'", "7", observation("string sensor"), expect="ControllerError"),
     Case("sensor value NaN", "7", observation("nan sensor"), expect="ControllerError"),
@@ -292,14 +293,14 @@ CASES = [
     Case("NaN time", "7", observation("nan time"), expect="ControllerError"),
     Case("time going backwards", "7", observation("time backwards"), expect="ControllerError"),
     Case("OSC 52 escape in the source", "8", osc52, forbid="\x1b"),
-    Case("1e400 as a coordinate", "9", map_number("1e400")),
-    Case("a 5,000-digit coordinate", "9", map_number("9" * 5000)),
-    Case("$ ² in slugsin", "9", slugsin),
-    Case("a lone surrogate name in .ltl", "9", surrogate),
+    Case("1e400 as a coordinate", "9", map_number("1e400"), expect="E0005"),
+    Case("a 5,000-digit coordinate", "9", map_number("9" * 5000), expect="E0005"),
+    Case("$ ² in slugsin", "9", slugsin, expect="E0711"),
+    Case("a lone surrogate name in .ltl", "9", surrogate, expect="E0701"),
     Case("-o a file", "9", output_file, expect="E0508"),
     Case("--duration nan", "9", simulate("--duration", "nan")),
     Case("--seed -1", "9", simulate("--seed", "-1", "--duration", "1")),
-    Case("a region too small for the robot", "9", too_small),
+    Case("a region too small for the robot", "9", too_small, expect="E0406"),
     Case("--max-states 0", "9", lambda f: rmc("synth", str(tiny(f)), "--max-states", "0"), expect="at least 1"),
     Case("--max-states -1", "9", lambda f: rmc("compile", str(tiny(f)), "--max-states", "-1"), expect="at least 1"),
 ]

@@ -34,11 +34,14 @@ class Variable:
     name: str
     owner: str
     domain: tuple[str, ...] | None = None
+    _positions: Mapping[str, int] | None = field(init=False, repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         assert self.owner in (ENV, SYS), self.owner
         assert self.domain is None or len(self.domain) >= 1, self.name
-        assert self.domain is None or len(set(self.domain)) == len(self.domain), self.domain
+        positions = None if self.domain is None else {value: i for i, value in enumerate(self.domain)}
+        assert positions is None or len(positions) == len(self.domain), self.domain
+        object.__setattr__(self, "_positions", positions)
 
     @property
     def is_bool(self) -> bool:
@@ -52,8 +55,12 @@ class Variable:
         return max(1, math.ceil(math.log2(len(self.domain))))
 
     def index(self, value: str) -> int:
-        assert self.domain is not None and value in self.domain, (self.name, value)
-        return self.domain.index(value)
+        assert self._positions is not None and value in self._positions, (self.name, value)
+        return self._positions[value]
+
+    def has_value(self, value: str) -> bool:
+        """Whether `value` is in the domain (False for a Boolean)."""
+        return self._positions is not None and value in self._positions
 
 
 # -------------------------------------------------------------------------------------- expressions
@@ -201,10 +208,16 @@ def free_vars(e: Expr) -> set[str]:
 
 
 def next_depth(e: Expr) -> int:
-    """Largest nesting depth of `Next`."""
-    if isinstance(e, Next):
-        return 1 + next_depth(e.arg)
-    return max((next_depth(c) for c in e.children()), default=0)
+    """Largest nesting depth of `Next` (iterative: formulas read from files can be deep)."""
+    deepest = 0
+    stack: list[tuple[Expr, int]] = [(e, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, Next):
+            depth += 1
+            deepest = max(deepest, depth)
+        stack.extend((c, depth) for c in node.children())
+    return deepest
 
 
 def occurrences(e: Expr) -> set[tuple[str, bool]]:
@@ -319,9 +332,13 @@ class Motion:
     regions: tuple[str, ...] = ()
     adjacency: tuple[tuple[str, tuple[str, ...]], ...] = ()
     pairs: tuple[PairDeadlock, ...] = ()
+    _adjacent: dict[str, tuple[str, ...]] = field(init=False, repr=False, compare=False, hash=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_adjacent", dict(self.adjacency))
 
     def adj(self, region: str) -> tuple[str, ...]:
-        return dict(self.adjacency)[region]
+        return self._adjacent[region]
 
     def slots(self, region: str) -> tuple[str, ...]:
         """The targets of a robot's deadlock memory slots while it is in `region`: slot 0 is the
@@ -359,16 +376,21 @@ class Spec:
     sys_liveness: tuple[Formula, ...] = ()
     motion: Motion = field(default_factory=Motion)
     passes: tuple[str, ...] = ()
+    _by_name: dict[str, Variable] = field(init=False, repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
-        names = [v.name for v in self.variables]
-        assert len(names) == len(set(names)), f"duplicate variables in {names}"
+        by_name = {v.name: v for v in self.variables}
+        assert len(by_name) == len(self.variables), \
+            f"duplicate variables in {[v.name for v in self.variables]}"
+        object.__setattr__(self, "_by_name", by_name)
 
     def var(self, name: str) -> Variable:
-        for v in self.variables:
-            if v.name == name:
-                return v
-        raise KeyError(name)
+        return self._by_name[name]
+
+    @property
+    def variable_table(self) -> Mapping[str, Variable]:
+        """The variables by name."""
+        return self._by_name
 
     @property
     def inputs(self) -> tuple[Variable, ...]:
@@ -406,23 +428,25 @@ class Spec:
 
 # ------------------------------------------------------------------------------------- validation
 
-def section_problems(spec: Spec, section: str, expr: Expr) -> list[str]:
+def section_problems(spec: Spec | Mapping[str, Variable], section: str, expr: Expr) -> list[str]:
     """Why `expr` cannot stand in `section` of a GR(1) spec (empty when it can).
 
-    Rules follow slugs: init formulas have no `Next`; env init is over inputs only; safety and
-    liveness use `Next` at most once deep; env safety does not constrain next outputs.
+    `spec` is the spec, or its variables by name (a table built once for many formulas: the cost is
+    then linear in the size of `expr`). Rules follow slugs: init formulas have no `Next`; env init is
+    over inputs only; safety and liveness use `Next` at most once deep; env safety does not
+    constrain next outputs.
     """
     problems: list[str] = []
-    owners = {v.name: v.owner for v in spec.variables}
+    table = spec.variable_table if isinstance(spec, Spec) else spec
     for node in walk(expr):
         if isinstance(node, (Var, Eq)):
-            if node.name not in owners:
+            v = table.get(node.name)
+            if v is None:
                 problems.append(f"unknown variable `{node.name}`")
                 continue
-            v = spec.var(node.name)
             if isinstance(node, Var) and not v.is_bool:
                 problems.append(f"`{node.name}` is an enumeration, not a Boolean")
-            if isinstance(node, Eq) and (v.is_bool or node.value not in v.domain):
+            if isinstance(node, Eq) and not v.has_value(node.value):
                 problems.append(f"`{node.value}` is not a value of `{node.name}`")
     depth = next_depth(expr)
     if section.endswith("init") and depth:
@@ -432,11 +456,11 @@ def section_problems(spec: Spec, section: str, expr: Expr) -> list[str]:
     occ = occurrences(expr) if depth <= 1 else set()
     if section == "env_init":
         for name, _ in occ:
-            if owners.get(name) == SYS:
+            if name in table and table[name].owner == SYS:
                 problems.append(f"environment initial condition mentions system variable `{name}`")
     if section == "env_safety":
         for name, primed in occ:
-            if primed and owners.get(name) == SYS:
+            if primed and name in table and table[name].owner == SYS:
                 problems.append(f"environment safety mentions the next value of system variable `{name}`")
     return sorted(set(problems))
 
@@ -444,8 +468,9 @@ def section_problems(spec: Spec, section: str, expr: Expr) -> list[str]:
 def validate(spec: Spec) -> list[tuple[str, Formula, str]]:
     """All (section, formula, problem) triples of a spec; empty for a well-formed GR(1) spec."""
     found = []
+    table = spec.variable_table
     for section, formulas in spec.sections():
         for f in formulas:
-            for problem in section_problems(spec, section, f.expr):
+            for problem in section_problems(table, section, f.expr):
                 found.append((section, f, problem))
     return found

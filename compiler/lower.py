@@ -23,14 +23,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from itertools import combinations
 from pathlib import Path
-from typing import Callable, Iterable
+from typing import Iterable
 
 from . import ast
-from .diagnostics import (Diagnostic, DiagnosticError, Label, Reporter, Source, Span,
-                          known_names_help)
+from .diagnostics import Diagnostic, Label, Reporter, Source, Span, known_names_help
 from .ir import (ENV, SYS, FALSE, TRUE, ActionPair, Eq, Expr, Formula, Iff, Implies, Motion, Next, PairDeadlock,
                  Provenance, RobotMotion, Spec, Var, Variable, conj, disj, free_vars, neg, nxt,
                  section_problems)
+from .parser.limits import LIMIT_CODE, MAX_ACTIONS, MAX_NUMBER, MAX_ROBOTS, MAX_SENSORS
+from .room import Room
 from ..runtime.workspace import Workspace
 from ..stdlib import ADJUSTABLE, RobotModel, models
 
@@ -39,9 +40,14 @@ RESERVED_SUFFIXES = ("region", "target", "blocked", "done", "visited")
 
 @dataclass(frozen=True)
 class LowerOptions:
-    """Options of the lowering. `deadlock_resolution=False` declares no deadlock inputs."""
+    """Options of the lowering. `deadlock_resolution=False` declares no deadlock inputs.
+
+    `planner_margin` is the local planner's tracking bound ε (`runtime.planner.Settings.epsilon`, which
+    compiled packages use): the planner keeps a robot's disc grown by it clear of walls and static
+    obstacles, so a region fits a robot when such a disc fits there (`check_room`)."""
 
     deadlock_resolution: bool = True
+    planner_margin: float = 0.1
 
 
 @dataclass(frozen=True)
@@ -86,10 +92,12 @@ class _Symbols:
     groups: dict[str, tuple[str, tuple[str, ...]]] = field(default_factory=dict)  # name → kind, members
     decls: dict[str, _Decl] = field(default_factory=dict)
     dynamic_obstacles: bool = False
+    regions: tuple[str, ...] = field(init=False)
+    region_set: frozenset[str] = field(init=False)
 
-    @property
-    def regions(self) -> tuple[str, ...]:
-        return tuple(r.name for r in self.workspace.regions)
+    def __post_init__(self) -> None:
+        self.regions = tuple(r.name for r in self.workspace.regions)
+        self.region_set = frozenset(self.regions)
 
 
 def _span(node) -> Span | None:
@@ -110,6 +118,12 @@ class _Lowerer:
                                                    ("env_init", "env_safety", "env_liveness",
                                                     "sys_init", "sys_safety", "sys_liveness")}
         self.goals: list[tuple[str, str, Span | None]] = []  # (robot, region, span) for reachability
+        self._robot_order: dict[str, int] | None = None
+        self._sensor_variables: frozenset[str] | None = None
+        self.start_spans: dict[str, Span | None] = {}     # robot -> where its start region is named
+        self.exceeded: set[str] = set()                  # kinds whose limit has been reported
+        self.avoided: dict[str, set[str]] = {}           # robot -> regions it avoids
+        self.propositions = {"sensor": 0, "action": 0}   # variables declared so far, per kind
         for r in workspace.regions:
             self.sym.decls[r.name] = _Decl("region", None)
         for o in workspace.obstacles:
@@ -123,10 +137,11 @@ class _Lowerer:
         labels = (Label(span, label),) if span is not None else ()
         self.reporter.report(Diagnostic("error", code, message, labels, help, tuple(notes)))
 
-    def warning(self, code: str, message: str, node, label: str = "", help: str | None = None) -> None:
+    def warning(self, code: str, message: str, node, label: str = "", help: str | None = None,
+                notes: Iterable[str] = ()) -> None:
         span = node if isinstance(node, Span) or node is None else _span(node)
         labels = (Label(span, label),) if span is not None else ()
-        self.reporter.report(Diagnostic("warning", code, message, labels, help))
+        self.reporter.report(Diagnostic("warning", code, message, labels, help, tuple(notes)))
 
     def declare(self, name: ast.Name, kind: str) -> bool:
         previous = self.sym.decls.get(name.text)
@@ -163,10 +178,14 @@ class _Lowerer:
         for item in items:
             if isinstance(item, ast.RobotDecl):
                 for name in item.names:
+                    if not self.within_limit("robot", MAX_ROBOTS, len(self.sym.robots), name):
+                        break
                     model = self.resolve_model(item.model)
                     if self.declare(name, "robot") and model is not None:
                         start = self.resolve_start(item.start) if item.start else None
                         self.sym.robots[name.text] = Robot(name.text, model, start, name.span)
+                        if start is not None:
+                            self.start_spans[name.text] = item.start.span
         for item in items:
             if isinstance(item, ast.StartDecl):
                 self.apply_start(item)
@@ -183,6 +202,18 @@ class _Lowerer:
                        header.name if header else self.source.span(0, 0), "this mission has no robots",
                        help="add a line such as `robot r1 is a holonomic starting in REGION`")
 
+    def within_limit(self, kind: str, limit: int, count: int, node) -> bool:
+        """False, reported once per kind, when `count` declared already reach `limit`."""
+        if count < limit:
+            return True
+        if kind not in self.exceeded:
+            self.exceeded.add(kind)
+            self.error(LIMIT_CODE, f"too many {kind}s: a mission has at most {limit:,}", node,
+                       f"beyond the first {limit:,}",
+                       help="this many cannot be synthesized or simulated in reasonable time; split the "
+                            "mission, or merge what can be merged")
+        return False
+
     def declare_model(self, item: ast.ModelDecl) -> None:
         base = self.sym.models.get(item.base.text)
         if base is None:
@@ -197,6 +228,9 @@ class _Lowerer:
             elif p.value <= 0:
                 self.error("E0111", f"model parameter `{p.key.text}` must be positive", p,
                            f"{p.value:g} is not > 0")
+            elif not p.value <= MAX_NUMBER:
+                self.error("E0111", f"model parameter `{p.key.text}` is too large", p,
+                           f"{p.value:g} is more than {MAX_NUMBER:,.0f}")
             else:
                 params[key] = float(p.value)
         if self.declare(item.name, "model"):
@@ -215,7 +249,7 @@ class _Lowerer:
         return model
 
     def resolve_start(self, region: ast.Name) -> str | None:
-        if region.text in self.sym.regions:
+        if region.text in self.sym.region_set:
             return region.text
         kind = self.sym.decls.get(region.text)
         if kind is not None and kind.kind == "obstacle":
@@ -241,6 +275,7 @@ class _Lowerer:
                        "second start region", help="give each robot one start region")
             return
         self.sym.robots[robot.name] = Robot(robot.name, robot.model, start, robot.span)
+        self.start_spans.setdefault(robot.name, item.region.span)
 
     def declare_prop(self, item: ast.SensorDecl | ast.ActionDecl) -> None:
         kind = "sensor" if isinstance(item, ast.SensorDecl) else "action"
@@ -255,9 +290,14 @@ class _Lowerer:
             self.error("E0112", f"`{item.name.text}` is a reserved name", item.name,
                        f"cannot name a {kind}", help="reserved: " + ", ".join(RESERVED_SUFFIXES))
             return
+        table = self.sym.sensors if kind == "sensor" else self.sym.actions
+        added = max(len(robots), 1)
+        if not self.within_limit(f"{kind} proposition", MAX_SENSORS if kind == "sensor" else MAX_ACTIONS,
+                                 self.propositions[kind] + added - 1, item.name):
+            return
         if self.declare(item.name, kind):
-            table = self.sym.sensors if kind == "sensor" else self.sym.actions
             table[item.name.text] = tuple(robots)
+            self.propositions[kind] += added
 
     def declare_group(self, item: ast.GroupDecl) -> None:
         kinds = []
@@ -318,7 +358,7 @@ class _Lowerer:
 
     def add(self, section: str, expr: Expr, node, note: str = "") -> None:
         span = _span(node)
-        problems = section_problems(self.spec_view(), section, expr)
+        problems = section_problems(self.variables, section, expr)
         if problems:
             if not any("system variable" in p for p in problems):
                 self.error("E0201", "formula outside GR(1)", span, problems[0],
@@ -334,9 +374,6 @@ class _Lowerer:
                                 "tense (`was moving to`, `was doing`) for the robots' current commands")
             return
         self.sections[section].append(Formula(expr, Provenance(span, "lower", note)))
-
-    def spec_view(self) -> Spec:
-        return Spec(self.tree_name(), tuple(self.variables.values()))
 
     def tree_name(self) -> str:
         for item in self.tree.items:
@@ -373,7 +410,7 @@ class _Lowerer:
         return name.text
 
     def region(self, name: ast.Name) -> str:
-        if name.text not in self.sym.regions:
+        if name.text not in self.sym.region_set:
             decl = self.sym.decls.get(name.text)
             if decl is not None and decl.kind == "group":
                 self.error("E0108", f"`{name.text}` is a group; this place takes one region", name,
@@ -448,8 +485,8 @@ class _Lowerer:
         if a == b:
             self.error("E0603", f"pairwise deadlock needs two different robots, got `{a}` twice", node)
             raise _Abort
-        order = list(self.sym.robots)
-        a, b = sorted((a, b), key=order.index)
+        order = self.robot_order()
+        a, b = sorted((a, b), key=order.__getitem__)
         name = f"{a}.{b}.blocked"
         if name not in self.variables:
             self.error("E0602", "pairwise deadlock inputs are not declared", node,
@@ -525,8 +562,21 @@ class _Lowerer:
                 except _Abort:
                     break
 
+    def robot_order(self) -> dict[str, int]:
+        """Each robot's place in declaration order (declarations are complete before sentences)."""
+        if self._robot_order is None:
+            self._robot_order = {r: i for i, r in enumerate(self.sym.robots)}
+        return self._robot_order
+
+    def sensor_variables(self) -> frozenset[str]:
+        """The variable names of all sensors (declarations are complete before sentences)."""
+        if self._sensor_variables is None:
+            self._sensor_variables = frozenset(n for s, owners in self.sym.sensors.items()
+                                               for n in self.prop_names(s, owners))
+        return self._sensor_variables
+
     def only_sensors(self, e: Expr) -> bool:
-        sensors = {n for s, owners in self.sym.sensors.items() for n in self.prop_names(s, owners)}
+        sensors = self.sensor_variables()
         used = free_vars(e)
         return bool(used) and all(n in sensors or n.endswith(".blocked") for n in used)
 
@@ -571,6 +621,7 @@ class _Lowerer:
                                help="change the start region or the sentence")
                     raise _Abort
                 self.add("sys_safety", neg(Next(Eq(f"{robot}.target", region))), s)
+                self.avoided.setdefault(robot, set()).add(region)
                 if start is None:
                     self.add("env_init", neg(Eq(f"{robot}.region", region)), s,
                              "a robot that avoids a region does not start there")
@@ -601,7 +652,7 @@ class _Lowerer:
             self.add("env_liveness" if env else "sys_liveness", e, s)
         elif isinstance(s, ast.AssumeStarts):
             name = self.lname(s.sensor)
-            if name not in {n for k, o in self.sym.sensors.items() for n in self.prop_names(k, o)}:
+            if name not in self.sensor_variables():
                 self.error("E0103", f"`{name}` is not a sensor", s.sensor,
                            help="`assume S starts false` takes a sensor (`alarm`, `nao1.garbage`)")
                 raise _Abort
@@ -704,19 +755,92 @@ class _Lowerer:
 
     # ---------------------------------------------------------------- result
 
+    def check_room(self) -> None:
+        """Regions too small for a robot (2D robots on 2D maps): E0406 when the robot must be there
+        (its start region, a goal, or every way from its start to a goal crosses such regions);
+        W0407 for the others it does not avoid (the strategy may still send it there)."""
+        ws = self.sym.workspace
+        robots = [r for r in self.sym.robots.values() if r.model.dimension == ws.dimension == 2]
+        if not robots:
+            return
+        room = Room(ws)
+        graph = dict(ws.adjacency)
+        goals: dict[str, dict[str, Span | None]] = {r.name: {} for r in robots}
+        for robot, region, span in self.goals:
+            if robot in goals:
+                goals[robot].setdefault(region, span)
+        for r in robots:
+            radius = r.model.radius + self.options.planner_margin
+            found = {name: room.fits(name, radius) for name in self.sym.regions}
+            small = {name for name, (fits, _) in found.items() if not fits}
+            if not small:
+                continue
+            why = (f"`{r.name}` (model `{r.model.name}`, radius {r.model.radius:g} m) needs a disc of radius "
+                   f"{radius:g} m clear of walls and obstacles: its radius plus the planner's tracking "
+                   f"margin {self.options.planner_margin:g} m")
+
+            def too_small(names: list[str], where: Span | None, label: str) -> None:
+                labels = [Label(where, label)] if where is not None else []
+                if r.span is not None and (where is None or where.line != r.span.line):
+                    labels.append(Label(r.span, f"`{r.name}` declared here"))
+                shown = ", ".join(f"`{n}`" for n in names)
+                many = len(names) > 1
+                room_notes = tuple(f"in `{n}` the robot's centre is at most about {found[n][1]:.3g} m from "
+                                   "the nearest wall or obstacle" for n in names[:4])
+                self.reporter.report(Diagnostic.error(
+                    "E0406", f"region{'s' * many} {shown} {'are' if many else 'is'} too small for robot "
+                             f"`{r.name}`", *labels,
+                    help=f"widen {shown} in the map, or use a smaller robot model",
+                    notes=(why,) + room_notes))
+
+            reported = set()
+            if r.start in small:
+                too_small([r.start], self.start_spans.get(r.name), f"`{r.name}` starts here")
+                reported.add(r.start)
+            for name, span in goals[r.name].items():
+                if name in small and name not in reported:
+                    too_small([name], span, f"`{r.name}` must go to `{name}`")
+                    reported.add(name)
+            if r.start is not None and r.start not in small:
+                seen = _reachable(graph, [r.start], small)
+                for name, span in goals[r.name].items():
+                    if name in seen or name in small:
+                        continue
+                    # the too-small regions next to where the robot can go, from which the goal is
+                    # reachable (in the map, not counting sizes)
+                    ways = [n for n in self.sym.regions if n in small
+                            and any(m in seen for m in graph[n]) and name in _reachable(graph, [n], seen)]
+                    if ways:
+                        too_small(ways, span, f"every way from `{r.start}` to `{name}` crosses "
+                                              f"{'them' if len(ways) > 1 else 'it'}")
+                        reported.update(ways)
+            rest = [n for n in self.sym.regions
+                    if n in small and n not in reported and n not in self.avoided.get(r.name, ())]
+            if rest:
+                shown = ", ".join(f"`{n}`" for n in rest[:8]) + (", ..." if len(rest) > 8 else "")
+                many = len(rest) > 1
+                self.warning("W0407", f"region{'s' * many} {shown} {'are' if many else 'is'} too small for "
+                             f"robot `{r.name}`", r.span, "it cannot enter " + ("them" if many else "it"),
+                             help=f"the strategy may still send `{r.name}` there: add `{r.name} avoids "
+                                  f"{', '.join(rest[:8])}`, or widen {'them' if many else 'it'} in the map",
+                             notes=(why,))
+
     def check_goals(self) -> None:
         graph = dict(self.sym.workspace.adjacency)
+        reachable: dict[str, set[str]] = {}
         for robot, region, span in self.goals:
             start = self.sym.robots[robot].start
             if start is None:
                 continue
-            seen, todo = {start}, [start]
-            while todo:
-                for n in graph.get(todo.pop(), ()):
-                    if n not in seen:
-                        seen.add(n)
-                        todo.append(n)
-            if region not in seen:
+            if start not in reachable:
+                seen, todo = {start}, [start]
+                while todo:
+                    for n in graph.get(todo.pop(), ()):
+                        if n not in seen:
+                            seen.add(n)
+                            todo.append(n)
+                reachable[start] = seen
+            if region not in reachable[start]:
                 self.warning("W0405", f"`{robot}` cannot reach `{region}` from its start region `{start}`",
                              span, "this goal is unreachable",
                              help="connect the regions in the map (`connect A B`) or change the goal")
@@ -724,8 +848,8 @@ class _Lowerer:
     def spec(self) -> Spec:
         ws = self.sym.workspace
         regions = self.sym.regions
-        adjacency = tuple((r, tuple(x for x in regions if x == r or x in set(ws.neighbours(r))))
-                          for r in regions)
+        order = {r: i for i, r in enumerate(regions)}
+        adjacency = tuple((r, tuple(sorted({r, *ws.neighbours(r)}, key=order.__getitem__))) for r in regions)
         actions = tuple(ActionPair(name, name, f"{name}.done")
                         for a, owners in self.sym.actions.items() for name in self.prop_names(a, owners))
         singleton = {name for name in self.variables if name.endswith(".blocked")}
@@ -801,6 +925,9 @@ def lower(tree: ast.MissionFile, source: Source, workspace: Workspace, *, report
     lw.sentences()
     if reporter.has_errors:
         return None
+    lw.check_room()
+    if reporter.has_errors:
+        return None
     lw.check_goals()
     return Mission(
         name=lw.tree_name(), path=tree.path, workspace=workspace,
@@ -808,3 +935,14 @@ def lower(tree: ast.MissionFile, source: Source, workspace: Workspace, *, report
         actions=tuple(lw.sym.actions), dynamic_obstacles=lw.sym.dynamic_obstacles,
         groups=tuple((g, k, m) for g, (k, m) in lw.sym.groups.items()),
         spec=lw.spec(), warnings=reporter.warnings)
+
+
+def _reachable(graph: dict[str, tuple[str, ...]], start: list[str], avoid: set[str]) -> set[str]:
+    """The regions reachable from `start` without entering `avoid`."""
+    seen, todo = set(start), list(start)
+    while todo:
+        for n in graph.get(todo.pop(), ()):
+            if n not in seen and n not in avoid:
+                seen.add(n)
+                todo.append(n)
+    return seen

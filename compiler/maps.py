@@ -19,6 +19,7 @@ Diagnostics, in the order they are looked for:
 | W0315 | warning  | `disconnect` of regions that are not adjacent (the line has no effect)       |
 | W0312 | warning  | the adjacency graph has more than one component                              |
 | W0313 | warning  | an obstacle outside the boundary or outside every region                     |
+| E0006 | error    | a bound of `parser.limits` exceeded: regions, obstacles, points, the map's size |
 
 Tolerance: all geometry uses `tol = 1e-6 * size`, `size` the diagonal of the boundary's bounding box
 (the declared boundary, else the bounding box of the regions). Two regions are adjacent when their
@@ -35,12 +36,16 @@ import re
 from pathlib import Path
 from typing import Iterable
 
+import numpy as np
+
 from . import ast
 from .diagnostics import (Diagnostic, DiagnosticError, Label, Reporter, Source, Span,
                           known_names_help)
 from .sources import MAX_MESH_BYTES, Folders, read_bytes
 from ..runtime import geometry as geo
 from ..runtime.workspace import RELATIVE_TOLERANCE, Obstacle, Region, Workspace
+from .parser.limits import (LIMIT_CODE, MAX_OBSTACLES, MAX_POINT_PAIRS, MAX_POINTS, MAX_REGIONS,
+                            MIN_MAP_SIZE)
 
 _SHAPE_NOUN = {ast.BoxShape: "box", ast.PolygonShape: "polygon", ast.PolyhedronShape: "polyhedron",
                ast.MeshShape: "mesh"}
@@ -75,6 +80,16 @@ def build_workspace(tree: ast.MapFile, source: Source, *, base_dir: Path, report
 
 def _labels(*pairs: tuple[Span | None, str]) -> tuple[Label, ...]:
     return tuple(Label(span, message) for span, message in pairs if span is not None)
+
+
+def _declared_points(decl: ast.RegionDecl | ast.ObstacleDecl) -> int:
+    """The points of a declared shape, before it is built (a mesh counts once it is loaded)."""
+    shape = decl.shape
+    if isinstance(shape, (ast.PolygonShape, ast.PolyhedronShape)):
+        return len(shape.points)
+    if isinstance(shape, ast.BoxShape):
+        return 2 ** len(shape.lo.coords)
+    return 0
 
 
 def _stem_name(path: str) -> str:
@@ -130,7 +145,8 @@ class _Builder:
         regions, obstacles = self.declarations(items)
         if not regions:
             self.no_regions(items)
-        if self.dim is None:  # E0308 reported: no geometry to check, only names
+        if self.dim is None or not self.within_work_limit(regions + obstacles, [], _declared_points):
+            # no geometry to check (E0308, or too much of it), only names
             self.links(items, {name for name, *_ in regions}, {name for name, *_ in obstacles}, None)
             return None
 
@@ -138,6 +154,12 @@ class _Builder:
         built = [(name, decl, self.shape(decl.shape, f"region `{name}`")) for name, decl in regions]
         built_obs = [(name, decl, self.shape(decl.shape, f"obstacle `{name}`")) for name, decl in obstacles]
         self.set_tolerance(boundary, [s for *_, s in built if s is not None])
+        if 0 < self.size < MIN_MAP_SIZE:
+            span = boundary_decl.shape.span if boundary is not None else built[0][1].name.span
+            self.error(LIMIT_CODE, f"map `{self.name}` is too small: it spans {self.size:.3g} m",
+                       (span, f"maps span at least {MIN_MAP_SIZE * 1000:g} mm"),
+                       help="coordinates are metres: scale the map up")
+            return None
         if boundary is not None and not self.proper(boundary, boundary_decl.shape, "the boundary"):
             boundary = None
         valid = [(n, d, s) for n, d, s in built if s is not None and self.proper(s, d.shape, f"region `{n}`")]
@@ -148,8 +170,15 @@ class _Builder:
         if boundary is not None:
             for name, decl, shape in valid:
                 self.inside_boundary(name, decl, shape, boundary, boundary_decl)
-        self.overlaps(valid)
-        geometric = self.geometric_adjacency(valid)
+        # Pairs whose bounding boxes are apart share nothing: only the others are checked.
+        near_all = _near_pairs([s for *_, s in valid + valid_obs], self.tol)
+        near = [(i, j) for i, j in near_all if j < len(valid)]
+        near_obs = [(i, j - len(valid)) for i, j in near_all if i < len(valid) <= j]
+        if not self.within_work_limit(valid + valid_obs, near + [(i, j + len(valid)) for i, j in near_obs],
+                                      lambda shape: len(geo.vertices(shape))):
+            return None
+        self.overlaps(valid, near)
+        geometric = self.geometric_adjacency(valid, near)
         links = self.links(items, {n for n, *_ in regions}, {n for n, *_ in obstacles},
                            geometric if all_valid else None)
         if self.failed or not regions:
@@ -158,12 +187,16 @@ class _Builder:
         region_names = [n for n, *_ in regions]
         connected, disconnected = links
         edges = (geometric - disconnected) | connected
-        adjacency = tuple((r, tuple(o for o in region_names if frozenset((r, o)) in edges))
-                          for r in region_names)
+        order = {r: i for i, r in enumerate(region_names)}
+        neighbours: dict[str, list[str]] = {r: [] for r in region_names}
+        for a, b in map(tuple, edges):
+            neighbours[a].append(b)
+            neighbours[b].append(a)
+        adjacency = tuple((r, tuple(sorted(neighbours[r], key=order.__getitem__))) for r in region_names)
         self.connectivity(regions, adjacency)
         if boundary is None:
             boundary = self.default_boundary([s for *_, s in valid])
-        self.obstacles_placed(valid_obs, boundary, boundary_decl is not None, [s for *_, s in valid])
+        self.obstacles_placed(valid_obs, boundary, boundary_decl is not None, [s for *_, s in valid], near_obs)
         return Workspace(self.name, self.dim, boundary,
                          tuple(Region(n, s) for n, _, s in valid),
                          tuple(Obstacle(n, s) for n, _, s in valid_obs), adjacency)
@@ -210,10 +243,19 @@ class _Builder:
         seen: dict[str, tuple[str, ast.Name]] = {}
         regions: list[tuple[str, ast.RegionDecl]] = []
         obstacles: list[tuple[str, ast.ObstacleDecl]] = []
+        too_many: set[str] = set()
         for item in items:
             if not isinstance(item, (ast.RegionDecl, ast.ObstacleDecl)):
                 continue
             kind = "region" if isinstance(item, ast.RegionDecl) else "obstacle"
+            kept, limit = (regions, MAX_REGIONS) if kind == "region" else (obstacles, MAX_OBSTACLES)
+            if len(kept) >= limit:
+                if kind not in too_many:
+                    too_many.add(kind)
+                    self.error(LIMIT_CODE, f"too many {kind}s: a map has at most {limit:,}",
+                               (item.name.span, f"{kind} number {limit + 1:,}"),
+                               help=f"merge {kind}s, or split the workspace into several maps")
+                continue
             name = item.name.text
             if name in seen:
                 first_kind, first = seen[name]
@@ -226,6 +268,27 @@ class _Builder:
             seen[name] = (kind, item.name)
             (regions if kind == "region" else obstacles).append((name, item))
         return regions, obstacles
+
+    def within_work_limit(self, named, near: list[tuple[int, int]], points_of) -> bool:
+        """False (reported) when checking the shapes of `named` ((name, declaration, shape) or (name,
+        declaration) entries) would compare more than `MAX_POINT_PAIRS` pairs of points: the checks
+        of one shape are quadratic in its points (`points_of` an entry's shape or declaration), those
+        of two shapes whose bounding boxes meet (`near`) take the product of their points."""
+        points = [points_of(entry[-1]) for entry in named]
+        work = [n * n for n in points]
+        for i, j in near:
+            work[i] += points[i] * points[j]
+        if sum(work) <= MAX_POINT_PAIRS:
+            return True
+        worst = int(np.argmax(work))
+        name, decl = named[worst][:2]
+        self.error(LIMIT_CODE, f"map `{self.name}` is too detailed to check",
+                   (decl.name.span, f"`{name}` has {points[worst]:,} points"),
+                   notes=(f"its shapes have {sum(points):,} points; checking them would compare "
+                          f"{sum(work):,} pairs of points, more than {MAX_POINT_PAIRS:,}",),
+                   help="simplify the outlines: a polygon or polyhedron needs a point only where its "
+                        "boundary turns")
+        return False
 
     def no_regions(self, items) -> None:
         headers = [i for i in items if isinstance(i, ast.MapHeader)]
@@ -263,6 +326,11 @@ class _Builder:
                        (node.span, f"a {noun} in a 2D map"),
                        help=("use `polygon` or `box` in a 2D map, or declare `dimension 3`"))
             return None
+        if isinstance(node, (ast.PolygonShape, ast.PolyhedronShape)) and len(node.points) > MAX_POINTS:
+            self.error(LIMIT_CODE, f"{what} has {len(node.points):,} points",
+                       (node.span, f"a {noun} has at most {MAX_POINTS:,} points"),
+                       help="simplify the outline, or split it into several regions")
+            return None
         if isinstance(node, ast.BoxShape):
             if not self.points_ok((node.lo, node.hi), what):
                 return None
@@ -292,9 +360,9 @@ class _Builder:
                 self.reporter.report(d)
             return None
         if path not in self.meshes:
-            if not path.exists():
+            if not os.path.exists(path):      # also for a name the file system cannot hold
                 self.meshes[path] = "missing"
-            elif path.is_dir():
+            elif os.path.isdir(path):
                 self.meshes[path] = "a directory"
             else:
                 try:
@@ -378,25 +446,25 @@ class _Builder:
                    (boundary_decl.shape.span, "the boundary"),
                    notes=(note,), help="enlarge the boundary, or move the region inside it")
 
-    def overlaps(self, valid) -> None:
-        for i, (a, decl_a, sa) in enumerate(valid):
-            for b, decl_b, sb in valid[i + 1:]:
-                amount = geo.interior_overlap(sa, sb, self.tol)
-                if geo.negligible(amount, self.dim, self.tol, self.size):
-                    continue
-                self.error("E0301", f"regions `{a}` and `{b}` overlap",
-                           (decl_b.name.span, f"overlaps `{a}`"), (decl_a.name.span, f"`{a}` declared here"),
-                           notes=(f"they share {_quantity(amount, self.dim, geo.overlap_is_exact(sa, sb))}",),
-                           help="regions must not overlap: shrink one of them, or make the shared part "
-                                "a region of its own")
+    def overlaps(self, valid, near: list[tuple[int, int]]) -> None:
+        for i, j in near:
+            (a, decl_a, sa), (b, decl_b, sb) = valid[i], valid[j]
+            amount = geo.interior_overlap(sa, sb, self.tol)
+            if geo.negligible(amount, self.dim, self.tol, self.size):
+                continue
+            self.error("E0301", f"regions `{a}` and `{b}` overlap",
+                       (decl_b.name.span, f"overlaps `{a}`"), (decl_a.name.span, f"`{a}` declared here"),
+                       notes=(f"they share {_quantity(amount, self.dim, geo.overlap_is_exact(sa, sb))}",),
+                       help="regions must not overlap: shrink one of them, or make the shared part "
+                            "a region of its own")
 
-    def geometric_adjacency(self, valid) -> set[frozenset[str]]:
+    def geometric_adjacency(self, valid, near: list[tuple[int, int]]) -> set[frozenset[str]]:
         edges = set()
-        for i, (a, _, sa) in enumerate(valid):
-            for b, _, sb in valid[i + 1:]:
-                shared = geo.shared_boundary(sa, sb, self.tol)
-                if not geo.negligible(shared, self.dim - 1, self.tol, self.size):
-                    edges.add(frozenset((a, b)))
+        for i, j in near:
+            (a, _, sa), (b, _, sb) = valid[i], valid[j]
+            shared = geo.shared_boundary(sa, sb, self.tol)
+            if not geo.negligible(shared, self.dim - 1, self.tol, self.size):
+                edges.add(frozenset((a, b)))
         return edges
 
     def links(self, items, regions: set[str], obstacles: set[str],
@@ -477,13 +545,17 @@ class _Builder:
                           f"regions are adjacent when their boundaries share a piece of positive {what}")
 
     def obstacles_placed(self, valid_obs, boundary: geo.Shape, declared: bool,
-                         regions: list[geo.Shape]) -> None:
-        for name, decl, shape in valid_obs:
+                         regions: list[geo.Shape], pairs: list[tuple[int, int]]) -> None:
+        """W0313; `pairs` are the (region, obstacle) pairs whose bounding boxes meet."""
+        near: list[list[int]] = [[] for _ in valid_obs]
+        for r, k in pairs:
+            near[k].append(r)
+        for k, (name, decl, shape) in enumerate(valid_obs):
             if declared and geo.negligible(geo.interior_overlap(shape, boundary, self.tol), self.dim,
                                            self.tol, self.size):
                 where = "the boundary"
-            elif all(geo.negligible(geo.interior_overlap(shape, r, self.tol), self.dim, self.tol, self.size)
-                     for r in regions):
+            elif all(geo.negligible(geo.interior_overlap(shape, regions[r], self.tol), self.dim, self.tol,
+                                    self.size) for r in near[k]):
                 where = "every region"
             else:
                 continue
@@ -491,3 +563,40 @@ class _Builder:
                          (decl.name.span, f"not inside {'the boundary' if where == 'the boundary' else 'any region'}"),
                          notes=("space outside the regions is not navigable, so this obstacle blocks nothing",),
                          help="move the obstacle into a region, or remove it")
+
+
+def _near_pairs(shapes: list[geo.Shape], tol: float) -> list[tuple[int, int]]:
+    """The pairs (i, j), i < j, in order, of shapes whose bounding boxes are within `tol` of each
+    other in every coordinate: every pair for which the pairwise measures of `geometry` can be
+    nonzero (they test exactly this first, with the same comparisons, and return 0 otherwise)."""
+    if len(shapes) < 2:
+        return []
+    boxes = [geo.bounding_box(s) for s in shapes]
+    return near_box_pairs(np.array([b.lo for b in boxes], dtype=float),
+                          np.array([b.hi for b in boxes], dtype=float), tol)
+
+
+def near_box_pairs(lo: np.ndarray, hi: np.ndarray, tol: float) -> list[tuple[int, int]]:
+    """The pairs (i, j), i < j, in order, of boxes [lo[i], hi[i]] within `tol` of each other in every
+    coordinate (`hi[i] >= lo[j] - tol` and `hi[j] >= lo[i] - tol` in each).
+
+    Sort and sweep along the coordinate in which the boxes are most spread out: a box is compared
+    (all coordinates at once) only with the boxes that start at most the longest extent before it."""
+    n = len(lo)
+    if n < 2:
+        return []
+    extent = hi - lo
+    span = hi.max(axis=0) - lo.min(axis=0)
+    axis = int(np.argmax(span / (extent.sum(axis=0) + tol * n + 1e-300)))
+    order = np.argsort(lo[:, axis], kind="stable")
+    L, H = lo[order], hi[order]
+    first = np.searchsorted(L[:, axis], L[:, axis] - float(extent[:, axis].max()) - tol, side="left")
+    pairs: list[tuple[int, int]] = []
+    for j in range(1, n):
+        w = slice(int(first[j]), j)
+        near = np.all((H[w] >= L[j] - tol) & (H[j] >= L[w] - tol), axis=1)
+        for i in (np.flatnonzero(near) + first[j]).tolist():
+            a, b = int(order[i]), int(order[j])
+            pairs.append((a, b) if a < b else (b, a))
+    pairs.sort()
+    return pairs

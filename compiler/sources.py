@@ -99,7 +99,14 @@ def read_source(path: Path, *, what: str, code: str = "E0500",
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        labels = (Label(referenced_from, f"the {what} named here"),) if referenced_from else ()
+        # the text up to the bad byte locates it; the byte itself is shown as U+FFFD
+        before = data[:exc.start].decode("utf-8")
+        line_end = data.find(b"\n", exc.start)
+        rest = data[exc.start:len(data) if line_end < 0 else line_end].decode("utf-8", "replace")
+        source = Source(str(path), before + rest)
+        labels = (Label(source.span(len(before), len(before) + 1), "not UTF-8"),)
+        if referenced_from:
+            labels += (Label(referenced_from, f"the {what} named here"),)
         raise DiagnosticError(Diagnostic.error(
             code, f"{what} `{path}` is not UTF-8 text (byte {exc.start})", *labels,
             help="save the file as UTF-8")) from None

@@ -14,6 +14,7 @@ from rmc.compiler.diagnostics import Source
 from rmc.compiler.format import format_cond, format_ltl, format_map, format_mission, format_number
 from rmc.compiler.parser import parse_map, parse_mission
 from rmc.compiler.parser.forms import MISSION_FORMS
+from rmc.compiler.parser.limits import MAX_NUMBER
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
 FORMAT_CASES = sorted(p.name for p in (GOLDEN / "format").iterdir()
@@ -149,7 +150,7 @@ _region = _name(st.one_of(_NAMES, _REGION_ONLY))
 _consequence = st.one_of(st.builds(ast.DoesAction, _subject, _name(), st.booleans()),
                          st.builds(ast.GoesTo, _subject, _region), st.builds(ast.StaysThere, _subject))
 _number = st.one_of(st.integers(-1000, 1000).map(float),
-                    st.floats(allow_nan=False, allow_infinity=False, width=64))
+                    st.floats(-MAX_NUMBER, MAX_NUMBER, allow_nan=False, width=64))
 _path = st.text(st.characters(blacklist_characters='"\n\r', blacklist_categories=("Cs",)), max_size=12)
 _sections = st.sampled_from([f"{a} {b}" for a in ("env", "sys") for b in ("init", "safety", "liveness")])
 

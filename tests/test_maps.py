@@ -20,6 +20,8 @@ CASES = Path("tests/golden/maps")
 
 # case → the codes it must report, in order (the .err golden holds the full rendering)
 EXPECTED = {
+    "E0006_points": ["E0006"],
+    "E0006_small": ["E0006"],
     "E0301_overlap": ["E0301", "E0301"],
     "E0301_mesh_overlap": ["E0301"],
     "E0302_outside": ["E0302", "E0302", "E0302"],
@@ -146,7 +148,7 @@ def test_every_case_is_listed():
 
 def test_every_code_has_a_golden():
     documented = set(re.findall(r"^\| ([EW]\d{4}) \|", maps.__doc__, re.M))
-    assert len(documented) == 15
+    assert len(documented) == 16
     assert documented <= {code for codes in EXPECTED.values() for code in codes}
 
 

@@ -361,7 +361,7 @@ def test_ltl_round_trip(spec):
 def test_json_round_trip(spec):
     text = print_json(spec)
     assert json.loads(text) == spec_to_json(spec)
-    back = read_json(text)
+    back = read_json(text, check=False)
     assert back == spec
     assert [[(g.provenance.origin, g.provenance.note) for g in fs] for _, fs in back.sections()] == \
            [[(g.provenance.origin, g.provenance.note) for g in fs] for _, fs in spec.sections()]
@@ -371,7 +371,7 @@ def test_json_round_trip(spec):
 @given(any_specs())
 def test_json_restores_spans_with_sources(spec):
     text = print_json(spec)
-    back = read_json(text, sources={PROV_SOURCE.path: PROV_SOURCE})
+    back = read_json(text, sources={PROV_SOURCE.path: PROV_SOURCE}, check=False)
     assert print_json(back) == text
     for (_, ours), (_, theirs) in zip(spec.sections(), back.sections()):
         for g, h in zip(ours, theirs):

@@ -50,7 +50,7 @@ CASES = [
     ("start region outside the map", MAP, MISSION.replace("starting in bedroom", "starting in garden"),
      "error", "E0401", "m.rml:3:38"),
     ("missing map file", None, MISSION, "error", "E0501", "m.rml:2:1"),
-    ("unreadable map file", b"map house\n\xff\xfe region\n", MISSION, "error", "E0501", "m.rml:2:1"),
+    ("unreadable map file", b"map house\n\xff\xfe region\n", MISSION, "error", "E0501", "house.rmap:2:1"),
     ("mixing environment and system", MAP, MISSION + "assume always nao1 is doing pickup\n", "error",
      "E0601", "m.rml:6:1"),
 ]

@@ -10,7 +10,8 @@
 
 Each statement is parsed on its own (see `lines`), with the LALR grammars `grammar/mission.lark` and
 `grammar/map.lark`, so a file reports the first syntax error of every statement at once. Syntax errors
-are `DiagnosticError`s (codes E0001 to E0005, see `errors`); no lark exception leaves this package.
+are `DiagnosticError`s (codes E0001 to E0005, see `errors`, and E0006 for a statement beyond the
+bounds of `limits`); no lark exception leaves this package.
 
 `parse_mission` and `parse_map` live in `rml`; the spec readers in `ltl` and `slugsin`. They are
 imported on first use, so reading a `.slugsin` file does not load lark.

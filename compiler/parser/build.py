@@ -2,7 +2,8 @@
 
 The builders only rebuild the tree; they check nothing about names. The few purely syntactic
 problems the grammar cannot express (a `pair_tail` not preceded by a robot name, a non-integer
-dimension) are collected in `problems`, never raised.
+dimension, a number beyond `limits.MAX_NUMBER` in magnitude) are collected in `problems`, never
+raised.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from lark import Token, Transformer_NonRecursive, v_args
 
 from .. import ast
 from ..diagnostics import Diagnostic, Label, Source, Span
+from .limits import MAX_NUMBER
 
 
 class _PairTail:
@@ -39,6 +41,19 @@ class _Builder(Transformer_NonRecursive):
     def _name(self, tok: Token | None) -> ast.Name | None:
         return None if tok is None else ast.Name(str(tok), self._tok_span(tok))
 
+    def _number(self, tok: Token) -> float:
+        """The value of a NUMBER token; 0 (with a problem) beyond `MAX_NUMBER` in magnitude."""
+        value = float(tok)      # digits beyond a float's range give inf, never an exception
+        if abs(value) <= MAX_NUMBER:
+            return value
+        shown = str(tok) if len(tok) <= 24 else f"{str(tok)[:12]}... ({len(tok):,} characters)"
+        self.problems.append(Diagnostic.error(
+            "E0005", f"number out of range: `{shown}`",
+            Label(self._tok_span(tok), f"more than {MAX_NUMBER:,.0f} in magnitude"),
+            help=f"numbers (metres, metres per second, ...) lie between -{MAX_NUMBER:,.0f} and "
+                 f"{MAX_NUMBER:,.0f}"))
+        return 0.0
+
     def start(self, meta, children):
         return children[0]
 
@@ -59,7 +74,7 @@ class MapBuilder(_Builder):
         text = str(tok)
         value = 0
         if text.lstrip("+-").isdigit():
-            value = int(text)
+            value = int(self._number(tok))
         else:
             self.problems.append(Diagnostic.error(
                 "E0005", "the dimension must be a whole number",
@@ -94,7 +109,7 @@ class MapBuilder(_Builder):
         return ast.MeshShape(str(c[0])[1:-1], span=self._span(meta))
 
     def point(self, meta, c):
-        return ast.Point(tuple(float(t) for t in c if t is not None), span=self._span(meta))
+        return ast.Point(tuple(self._number(t) for t in c if t is not None), span=self._span(meta))
 
 
 @v_args(meta=True)
@@ -127,7 +142,7 @@ class MissionBuilder(_Builder):
         return tuple(c)
 
     def model_param(self, meta, c):
-        return ast.ModelParam(self._name(c[0]), float(c[1]), span=self._span(meta))
+        return ast.ModelParam(self._name(c[0]), self._number(c[1]), span=self._span(meta))
 
     def sensor_decl(self, meta, c):
         return ast.SensorDecl(self._name(c[0]), c[1] or (), span=self._span(meta))

@@ -3,9 +3,10 @@
 
 `read_ltl(print_ltl(spec)) == spec`, motion metadata and passes included; provenance is not read
 back from the `#` comments: each formula's provenance is its span in the text being read.
-Diagnostics: E0701 syntax, E0702 unknown variable or value (or a Boolean used as an enumeration and
-vice versa), E0703 formula not allowed in its section (`ir.section_problems`, or the wrong `[]` /
-`[]<>` wrapper), E0704 variable or value declared twice.
+Diagnostics: E0701 syntax (also a quoted name with a malformed escape, or with an escape of half a
+surrogate pair, which is not text), E0702 unknown variable or value (or a Boolean used as an
+enumeration and vice versa), E0703 formula not allowed in its section (`ir.section_problems`, or the
+wrong `[]` / `[]<>` wrapper), E0704 variable or value declared twice.
 
 >>> spec = read_ltl("spec s\\ninput a\\noutput b : {u, v}\\nsys safety:\\n  [](a -> next(b = v))\\n")
 >>> spec.sys_safety[0].expr
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import json
 from functools import lru_cache
+from typing import Mapping
 
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
@@ -46,6 +48,9 @@ def read_ltl(source: Source | str, path: str = "<ltl>") -> Spec:
         tree = parser().parse(text)
     except UnexpectedInput as e:
         raise DiagnosticError(_syntax_error(source, e)) from None
+    bad = _bad_strings(source, tree)
+    if bad:
+        raise DiagnosticError(bad)
     return _Builder(source).spec(tree)
 
 
@@ -104,6 +109,31 @@ def _syntax_error(source: Source, e: UnexpectedInput) -> Diagnostic:
     return Diagnostic.error("E0701", message, Label(source.span(start, start + width), "here"), help=help)
 
 
+def _bad_strings(source: Source, tree: Tree) -> list[Diagnostic]:
+    """E0701 for quoted names that are not text: a malformed escape (`"\\x"`, `"\\u12"`), or an
+    escape of half a surrogate pair (`"\\udc80"`), which no file, terminal or printer can hold."""
+    found = []
+    strings = (c for t in tree.iter_subtrees_topdown() for c in t.children
+               if isinstance(c, Token) and c.type == "STRING")
+    for tok in strings:
+        start = tok.start_pos
+        try:
+            value = json.loads(tok.value)
+        except json.JSONDecodeError as e:
+            at = start + min(e.pos, len(tok.value) - 1)
+            found.append(Diagnostic.error(
+                "E0701", "malformed escape in a quoted name", Label(source.span(at, at + 1), "here"),
+                help='the escapes are those of JSON: `\\"`, `\\\\`, `\\n`, `\\t`, `\\uXXXX`, ...'))
+            continue
+        lone = next((ch for ch in value if 0xD800 <= ord(ch) <= 0xDFFF), None)
+        if lone is not None:
+            found.append(Diagnostic.error(
+                "E0701", f"a quoted name holds half a surrogate pair (`\\u{ord(lone):04x}`), which is not "
+                         "a character", Label(source.span(start, tok.end_pos), "not valid text"),
+                help="write the character itself, or both halves of its pair (`\\ud83d\\ude00`)"))
+    return found
+
+
 # -------------------------------------------------------------------------------------- building
 
 def _name(tok: Token) -> str:
@@ -148,7 +178,7 @@ class _Builder:
             owner, kind = (t.value for t in head.children)
             section = f"{owner}_{kind}"
             for formula in item.children[1:]:
-                f = self.formula(formula, section, kind, skeleton)
+                f = self.formula(formula, section, kind, skeleton.variable_table)
                 if f is not None:
                     sections.setdefault(section, []).append(f)
         if self.diagnostics:
@@ -196,7 +226,8 @@ class _Builder:
                 adjacency.append((names[0], names[1:]))
         return Motion(tuple(robots), tuple(actions), regions, tuple(adjacency), tuple(pairs))
 
-    def formula(self, node: Tree | Token, section: str, kind: str, skeleton: Spec) -> Formula | None:
+    def formula(self, node: Tree | Token, section: str, kind: str,
+                table: Mapping[str, Variable]) -> Formula | None:
         wrapper = node.data if isinstance(node, Tree) and node.data in WRAPPER_TEXT else None
         if wrapper != WRAPPER[kind]:
             self.error("E0703", f"{WRAPPER_TEXT[wrapper]} cannot stand in section `{section.replace('_', ' ')}`",
@@ -208,11 +239,7 @@ class _Builder:
         expr = self.expr(body)
         if len(self.diagnostics) > before:
             return None
-        try:
-            problems = section_problems(skeleton, section, expr)
-        except RecursionError:  # ir's checks recurse; only absurdly deep formulas get here
-            problems = ["the formula nests too deeply to be checked"]
-        for problem in problems:
+        for problem in section_problems(table, section, expr):
             self.error("E0703", f"formula not allowed in `{section.replace('_', ' ')}`: {problem}", node,
                        "this formula")
         return Formula(expr, Provenance(self.span(node)))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import re
 
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, VisitError
@@ -11,6 +12,7 @@ from .. import ast
 from ..diagnostics import Diagnostic, DiagnosticError, Label, Source
 from .build import MapBuilder, MissionBuilder
 from .errors import ErrorContext, Failure, diagnose
+from .limits import LIMIT_CODE, MAX_NAME, MAX_PATH
 from .lines import split_statements
 
 __all__ = ["parse_mission", "parse_map"]
@@ -68,20 +70,59 @@ def _grammar(kind: str) -> _Grammar:
     return _Grammar(kind)
 
 
+_LONG_WORD = re.compile(f"[A-Za-z0-9_]{{{MAX_NAME + 1},}}")
+_NESTING = re.compile(r'"[^"\n]*"?|[()]')
+
+
+def _too_large(source: Source, base: int, text: str) -> Diagnostic | None:
+    """A statement that exceeds a limit before it is parsed: a name longer than `MAX_NAME`, a string
+    longer than `MAX_PATH`, or parentheses nested deeper than `MAX_DEPTH` (each adds a level to the
+    parse tree). Checked first, so that the parser and its error messages only ever see bounded words
+    and nesting."""
+    for m in _LONG_WORD.finditer(text):
+        if not m.group().isdigit():      # a long number is read, and refused for its value
+            start = base + m.start()
+            return Diagnostic.error(
+                LIMIT_CODE, f"name too long ({len(m.group()):,} characters)",
+                Label(source.span(start, start + MAX_NAME), f"names have at most {MAX_NAME} characters"),
+                help="use a shorter name")
+    depth = 0
+    for m in _NESTING.finditer(text):
+        ch = m.group()
+        if len(ch) > MAX_PATH + 2:
+            start = base + m.start()
+            return Diagnostic.error(
+                LIMIT_CODE, f"file name too long ({len(ch) - 2:,} characters)",
+                Label(source.span(start, start + MAX_PATH), f"at most {MAX_PATH:,} characters"),
+                help="use a shorter path")
+        depth += (ch == "(") - (ch == ")")
+        if depth > MAX_DEPTH:
+            return _too_deep(source, base, text)
+    return None
+
+
+def _too_deep(source: Source, base: int, text: str) -> Diagnostic:
+    return Diagnostic.error(
+        "E0002", "this statement is nested too deeply",
+        Label(source.span(base, base + len(text.rstrip())), "too deep to compile"),
+        help="split it into several sentences, or remove redundant parentheses and `not`s")
+
+
 def _parse(grammar: _Grammar, builder, source: Source):
     split = split_statements(source)
     problems: list[Diagnostic] = list(split.diagnostics)
     items = []
     for chunk in split.chunks:
+        refused = _too_large(source, chunk.base, chunk.text)
+        if refused is not None:
+            problems.append(refused)
+            continue
         result = grammar.parse_chunk(chunk.text)
         if isinstance(result, Failure):
             problems.append(diagnose(grammar.errors, source, chunk.base, chunk.text, result))
             continue
         if _depth(result) > MAX_DEPTH:
-            problems.append(Diagnostic.error(
-                "E0002", "this statement is nested too deeply",
-                Label(source.span(chunk.base, chunk.base + len(chunk.text.rstrip())), "too deep to compile"),
-                help="split it into several sentences, or remove redundant parentheses and `not`s"))
+            problems.append(_too_deep(source, chunk.base, chunk.text))
             continue
         build = builder(source, chunk.base)
         try:

@@ -25,6 +25,7 @@ E0715 unknown section header.
 from __future__ import annotations
 
 import re
+import sys
 from collections import deque
 from pathlib import Path
 
@@ -99,6 +100,20 @@ def _combine(op: str, x: Expr | _Chain, y: Expr | _Chain) -> _Chain:
         y.items.appendleft(_final(x))
         return y
     return _Chain(op, deque((_final(x), _final(y))))
+
+
+def _count(token: str) -> int | None:
+    """A memory size or index: ASCII digits only (`str.isdigit` also takes `²`), as an int; one too
+    long to convert quickly is larger than any line, hence `sys.maxsize`."""
+    if not (token.isascii() and token.isdigit()):
+        return None
+    return int(token) if len(token) <= 18 else sys.maxsize
+
+
+def _ascii_help(tokens: list[str], i: int, what: str) -> str | None:
+    if i < len(tokens) and tokens[i].isdigit():
+        return f"the {what} is written with the digits 0-9, not `{tokens[i][:12]}`"
+    return None
 
 
 class _LineError(Exception):
@@ -218,26 +233,32 @@ class _Reader:
                 i += 1
                 continue
             if t == "$":
-                count = tokens[i + 1] if i + 1 < n else None
-                if count is None or not count.isdigit() or int(count) == 0:
+                count = _count(tokens[i + 1]) if i + 1 < n else None
+                if count is None or count == 0:
                     raise _LineError("E0711", i, "`$` must be followed by a positive number of elements",
-                                     "memory without a size")
-                frame = ["$", [], int(count), i]
+                                     "memory without a size", help=_ascii_help(tokens, i + 1, "size"))
+                if count > n:       # beyond any line's reach (and maybe beyond an int's digits)
+                    raise _LineError("E0711", i, f"`$` announces more elements than the line has tokens "
+                                                 f"left ({n - i - 2})", "memory larger than its line")
+                frame = ["$", [], count, i]
                 frames.append(frame)
                 memories.append(frame[1])
                 i += 2
                 continue
             if t == "?":
-                k = tokens[i + 1] if i + 1 < n else None
-                if k is None or not k.isdigit():
-                    raise _LineError("E0711", i, "`?` must be followed by a memory index", "recall without an index")
+                k = _count(tokens[i + 1]) if i + 1 < n else None
+                if k is None:
+                    raise _LineError("E0711", i, "`?` must be followed by a memory index",
+                                     "recall without an index", help=_ascii_help(tokens, i + 1, "index"))
+                shown = tokens[i + 1] if len(tokens[i + 1]) <= 12 else tokens[i + 1][:12] + "..."
                 if not memories:
-                    raise _LineError("E0711", i, f"`? {k}` outside any `$` memory", "nothing to recall")
-                if int(k) >= len(memories[-1]):
-                    raise _LineError("E0711", i, f"`? {k}` recalls a memory element that is not defined yet",
+                    raise _LineError("E0711", i, f"`? {shown}` outside any `$` memory", "nothing to recall")
+                if k >= len(memories[-1]):
+                    raise _LineError("E0711", i,
+                                     f"`? {shown}` recalls a memory element that is not defined yet",
                                      f"{len(memories[-1])} element(s) defined so far",
                                      help="`? i` refers to the (i+1)-th element of the innermost `$`")
-                value: Expr | _Chain = memories[-1][int(k)]
+                value: Expr | _Chain = memories[-1][k]
                 i += 1
             elif t == "1":
                 value = TRUE

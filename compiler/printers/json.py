@@ -15,12 +15,17 @@
         "file": str and "line", "column", "end_line", "end_column": int   (1-based; end exclusive)
 
 All six sections are always present; keys are sorted; top-level lists have one element per line.
-`read_json(print_json(s)) == s` for every Spec (And/Or of any arity included). Provenance comes back
-with its origin and note; its span is restored only when the caller passes the source text of its
-file (`sources={path: Source}`), otherwise it is None (the location is dropped, not moved into the
-note). Formulas are trees: a DAG read from slugsin memory is written expanded. Printing never
-recurses; reading relies on Python's `json`, which rejects nesting deeper than about 1000 levels.
-Errors: E0731.
+`read_json(print_json(s), check=False) == s` for every Spec the dataclasses allow (And/Or of any
+arity, nested `next`, undeclared names). By default (`check=True`, what the command line reads)
+the formulas must be well-formed for their sections (`ir.section_problems`: declared variables and
+values, `next` where slugs allows it), and `["and"]` / `["or"]` are read as `true` / `false`.
+Provenance comes back with its origin and note; its span is restored only when the caller passes
+the source text of its file (`sources={path: Source}`), otherwise it is None (the location is
+dropped, not moved into the note). Formulas are trees: a DAG read from slugsin memory is written
+expanded. Printing never recurses; reading relies on Python's `json`, which rejects nesting deeper
+than about `MAX_NESTING` levels. Errors: E0731, located when the problem has a place in the text (a
+syntax error, nesting too deep, an integer too long to read, an escape of half a surrogate pair),
+otherwise named by its path in the document (`sys_safety[0].formula`).
 
 >>> from rmc.compiler.ir import Spec, Variable, Formula, Var, ENV
 >>> s = Spec("s", (Variable("a", ENV),), env_init=(Formula(Var("a")),))
@@ -31,11 +36,13 @@ True
 from __future__ import annotations
 
 import json
+import re
 from typing import Mapping
 
 from ..diagnostics import Diagnostic, DiagnosticError, Label, Source, Span
 from ..ir import (ENV, SECTIONS, SYS, ActionPair, And, Const, Eq, Expr, Formula, Iff, Implies,
-                  Motion, Next, Not, Or, PairDeadlock, Provenance, RobotMotion, Spec, Var, Variable)
+                  Motion, Next, Not, Or, PairDeadlock, Provenance, RobotMotion, Spec, Var, Variable,
+                  section_problems)
 
 FORMAT = "rmc-spec"
 VERSION = 1
@@ -183,8 +190,9 @@ def _obj(value, where: str, keys: tuple[str, ...]) -> dict:
     return value
 
 
-def json_to_expr(tree, where: str = "formula") -> Expr:
-    """An expression from its JSON tree (iterative)."""
+def json_to_expr(tree, where: str = "formula", *, empty_as_constant: bool = False) -> Expr:
+    """An expression from its JSON tree (iterative); with `empty_as_constant`, an `and` or `or` of no
+    arguments is read as the constant it means."""
     done: dict[int, Expr] = {}
     stack: list[tuple[object, str, bool]] = [(tree, where, False)]
     while stack:
@@ -212,7 +220,10 @@ def json_to_expr(tree, where: str = "formula") -> Expr:
             stack.extend((a, f"{at}[{i + 1}]", False) for i, a in enumerate(args))
             continue
         kids = [done[id(a)] for a in args]
-        done[id(node)] = (kind(tuple(kids)) if kind in _NARY else kind(*kids))
+        if kind in _NARY:
+            done[id(node)] = Const(kind is And) if empty_as_constant and not kids else kind(tuple(kids))
+        else:
+            done[id(node)] = kind(*kids)
     return done[id(tree)]
 
 
@@ -241,9 +252,68 @@ def _offset(src: Source, line: int, column: int) -> int | None:
     return offset if offset <= len(src.text) and src.line_col(offset) == (line, column) else None
 
 
+_LONG_INTEGER = re.compile(r"-?[0-9]{1000,}")
+_BRACKETS = re.compile(r'"(?:[^"\\]|\\.)*"?|[\[\]{}]')
+_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+MAX_NESTING = 900           # brackets open at once that `json` reads (it recurses per level)
+
+
+def _located(source: Source, start: int, end: int, message: str, label: str,
+             help: str) -> DiagnosticError:
+    return DiagnosticError(Diagnostic.error("E0731", message, Label(source.span(start, end), label),
+                                            help=help))
+
+
+def _too_deep(source: Source) -> DiagnosticError:
+    """E0731 at the first bracket nested deeper than `MAX_NESTING`, outside strings."""
+    depth = 0
+    for m in _BRACKETS.finditer(source.text):
+        ch = m.group()
+        if ch in "[{":
+            depth += 1
+            if depth > MAX_NESTING:
+                return _located(source, m.start(), m.start() + 1,
+                                f"`{source.path}` nests too deeply to be read",
+                                f"more than {MAX_NESTING} brackets open here",
+                                help="formulas this deep do not fit the JSON form; use the `.ltl` form")
+        elif ch in "]}":
+            depth -= 1
+    return _located(source, 0, 0, f"`{source.path}` nests too deeply to be read", "in this file",
+                    help="formulas this deep do not fit the JSON form; use the `.ltl` form")
+
+
+def _lone_surrogate(source: Source, doc) -> DiagnosticError | None:
+    """E0731 when a string of the document holds half a surrogate pair (only an escape such as
+    `\\udc80` can put it there), located at the first such string."""
+    stack, found = [doc], False
+    while stack and not found:
+        v = stack.pop()
+        if isinstance(v, str):
+            found = _has_surrogate(v)
+        elif isinstance(v, dict):
+            stack.extend(v.keys())
+            stack.extend(v.values())
+        elif isinstance(v, list):
+            stack.extend(v)
+    if not found:
+        return None
+    start = end = 0
+    for m in _STRING.finditer(source.text):
+        if "\\" in m.group() and _has_surrogate(json.loads(m.group())):
+            start, end = m.start(), m.end()
+            break
+    return _located(source, start, end, "a string holds half a surrogate pair, which is not a character",
+                    "not valid text", help="write the character itself, or both halves of its pair")
+
+
+def _has_surrogate(text: str) -> bool:
+    return any(0xD800 <= ord(ch) <= 0xDFFF for ch in text)
+
+
 def read_json(source: Source | str, path: str = "<json>", *,
-              sources: Mapping[str, Source] | None = None) -> Spec:
-    """A Spec from schema-1 JSON text (a `Source`, or a string named `path`)."""
+              sources: Mapping[str, Source] | None = None, check: bool = True) -> Spec:
+    """A Spec from schema-1 JSON text (a `Source`, or a string named `path`); `check=False` reads
+    any IR the dataclasses allow (see the module docstring)."""
     if isinstance(source, str):
         source = Source(path, source)
     try:
@@ -252,16 +322,24 @@ def read_json(source: Source | str, path: str = "<json>", *,
         raise DiagnosticError(Diagnostic.error(
             "E0731", f"not valid JSON: {e.msg}", Label(source.span(e.pos, e.pos + 1), "here"))) from None
     except RecursionError:
-        raise DiagnosticError(Diagnostic.error("E0731", f"`{source.path}` nests too deeply to be read")) from None
+        raise _too_deep(source) from None
+    except ValueError:     # an integer with more digits than Python converts
+        m = _LONG_INTEGER.search(source.text)
+        start, end = (m.start(), m.end()) if m else (0, 0)
+        raise _located(source, start, end, "a number too long to read", "too many digits",
+                       help="numbers in an rmc spec are small integers (version, line and column)") from None
+    surrogate = _lone_surrogate(source, doc)
+    if surrogate is not None:
+        raise surrogate
     try:
-        return _spec(doc, sources or {})
+        return _spec(doc, sources or {}, check)
     except _SchemaError as e:
         raise DiagnosticError(Diagnostic.error(
             "E0731", f"`{source.path}` is not an rmc spec: {e}",
             help=f"the format is described in rmc.compiler.printers.json (`{FORMAT}` version {VERSION})")) from None
 
 
-def _spec(doc, sources: Mapping[str, Source]) -> Spec:
+def _spec(doc, sources: Mapping[str, Source], check: bool) -> Spec:
     _obj(doc, "document", ("format", "version"))
     _expect(doc["format"] == FORMAT, "format", f"\"{FORMAT}\"")
     _expect(doc["version"] == VERSION, "version", f"{VERSION} (this rmc reads version {VERSION} only)")
@@ -305,14 +383,18 @@ def _spec(doc, sources: Mapping[str, Source]) -> Spec:
         adjacency.append((_str(entry[0], f"motion.adjacency[{i}][0]"), _strs(entry[1], f"motion.adjacency[{i}][1]")))
     motion = Motion(tuple(robots), actions, _strs(m["regions"], "motion.regions"), tuple(adjacency), tuple(pairs))
     sections = {}
+    table = {v.name: v for v in variables}
     for section in SECTIONS:
         _expect(isinstance(doc[section], list), section, "a list")
         formulas = []
         for i, entry in enumerate(doc[section]):
             at = f"{section}[{i}]"
             _obj(entry, at, ("formula", "provenance"))
-            formulas.append(Formula(json_to_expr(entry["formula"], f"{at}.formula"),
-                                    _provenance(entry["provenance"], f"{at}.provenance", sources)))
+            expr = json_to_expr(entry["formula"], f"{at}.formula", empty_as_constant=check)
+            problems = section_problems(table, section, expr) if check else []
+            _expect(not problems, f"{at}.formula", "a formula allowed in this section: "
+                                                   + "; ".join(problems[:3]))
+            formulas.append(Formula(expr, _provenance(entry["provenance"], f"{at}.provenance", sources)))
         sections[section] = tuple(formulas)
     return Spec(_str(doc["name"], "name"), tuple(variables), motion=motion,
                 passes=_strs(doc["passes"], "passes"), **sections)
