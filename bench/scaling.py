@@ -214,6 +214,7 @@ def table(rows: list[dict]) -> str:
         cells = []
         for key, _h in cols:
             v = r.get(key, "")
+            v = "" if v is None else v
             cells.append(f"{v:.2f}" if isinstance(v, float) and key.endswith("seconds") else str(v))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -226,17 +227,23 @@ def plot(rows: list[dict], out: str) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    colours = {1: "tab:blue", 2: "tab:red", 3: "tab:green", 4: "tab:purple", 5: "tab:brown"}
     for kind, marker in (("grid", "o"), ("ring", "s")):
-        for obstacles, colour in ((False, "tab:blue"), (True, "tab:red")):
-            pts = [(r["robots"] * r["regions"], r["wall_seconds"]) for r in rows
-                   if r["kind"] == kind and r["obstacles"] == obstacles and "revision_seconds" in r]
-            if pts:
-                xs, ys = zip(*sorted(pts))
-                ax.scatter(xs, ys, marker=marker, color=colour, label=f"{kind}{', obstacles' if obstacles else ''}")
+        for k, colour in colours.items():
+            group = [r for r in rows if r["kind"] == kind and r["robots"] == k and "revision_seconds" in r]
+            if not group:
+                continue
+            ax.scatter([r["robots"] * r["regions"] for r in group], [max(r["revision_seconds"], 1e-2) for r in group],
+                       marker=marker, color=colour, label=f"{kind}, {k} robot{'s' if k > 1 else ''}")
+            before = [r for r in group if isinstance(r.get("before_revision_seconds"), (int, float))]
+            if before:
+                ax.scatter([r["robots"] * r["regions"] for r in before],
+                           [max(r["before_revision_seconds"], 1e-2) for r in before],
+                           marker=marker, facecolors="none", edgecolors=colour)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("robots × regions")
-    ax.set_ylabel("rmc check, whole process (s)")
+    ax.set_ylabel("revision (s); hollow: the rmc of --against")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -255,12 +262,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", metavar="OUT", help="write the rows as JSON")
     parser.add_argument("--plot", metavar="OUT", help="plot time against robots × regions")
     parser.add_argument("--against", metavar="DIR", help="also run each row with the rmc package in DIR")
+    parser.add_argument("--rows", metavar="JSON", help="print and plot the rows of an earlier --json instead of measuring")
     args = parser.parse_args(argv)
     if args.quick:
         args.robots, args.grids, args.rings = "1,2", "2,3", "4,8"
     slugs = os.environ.get("SLUGS")
-    rows = []
-    for family in families(args):
+    rows = json.loads(Path(args.rows).read_text(encoding="utf-8")) if args.rows else []
+    for family in [] if args.rows else families(args):
         row = measure(family, args.timeout, slugs, args.against)
         rows.append(row)
         print(f"{row['family']}: {row.get('status')} in {row['wall_seconds']} s", file=sys.stderr, flush=True)
