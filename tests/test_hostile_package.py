@@ -94,7 +94,7 @@ def test_hostile_file_names_give_importable_packages_that_run_nothing(tmp_path, 
     stem = filename[:-len(".rml")]
     assert result["mission"] == result["manifest"] == stem
     assert result["targets"] == {"r": "a"}
-    assert codegen.printable(stem) in result["doc"]
+    assert codegen.escaped(stem) in result["doc"]
     for folder in (cwd, project, tmp_path / "src", tmp_path / "out"):
         assert not (folder / "X").exists()
     assert verify(project) == []
