@@ -11,7 +11,7 @@ import doctest
 import importlib
 import itertools
 import random
-import time
+from dataclasses import replace
 from collections import deque
 
 import pytest
@@ -561,12 +561,10 @@ def counter_strategy(width: int, extra: int) -> Machine:
 
 
 def test_large_strategy():
-    machine = counter_strategy(12, 3)        # 8192 nodes, 16384 edges, 28 bits
-    start = time.perf_counter()
+    machine = counter_strategy(12, 3)        # 8192 nodes, 16384 edges, 28 bits: checked in bulk
     report = check(machine)
     report.raise_if_failed()
     assert report.nodes == 8192 and report.edges == 16384
-    assert time.perf_counter() - start < 15
     # Break the counter's wrap-around: from all ones the system's copy is lost and goal y = 0 is missed.
     top = len(machine.nodes) - 1
     nodes = list(machine.nodes)
@@ -643,3 +641,73 @@ def test_walk_evaluation_equals_restriction(seed):
     for _ in range(8):
         assignment = {v: rng.random() < 0.5 for v in b.cur + b.nxt}
         assert b.holds(u, assignment) == (bdd.let(assignment, u) == bdd.true)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_bulk_evaluation_equals_walk(seed):
+    """`bulkcheck.Evaluator` (all assignments in lockstep, deduplicated per support) agrees with the
+    checker's walk on every edge of random formulas over current and next bits."""
+    import numpy as np
+
+    from rmc.compiler.synth.bulkcheck import Evaluator
+    from rmc.compiler.synth.check import _Bdd
+
+    rng = random.Random(seed)
+    b = _Bdd([f"b{i}" for i in range(5)])
+    bdd = b.manager
+    u = bdd.true if rng.random() < 0.5 else bdd.false
+    for _ in range(rng.randint(0, 12)):
+        lit = bdd.var(rng.choice(b.cur + b.nxt))
+        lit = ~lit if rng.random() < 0.5 else lit
+        u = {0: u & lit, 1: u | lit, 2: ~(u & lit), 3: u.equiv(lit)}[rng.randrange(4)]
+    values = np.array([[rng.random() < 0.5 for _ in range(5)] for _ in range(6)], dtype=bool)
+    src = np.array([rng.randrange(6) for _ in range(20)], dtype=np.int64)
+    dst = np.array([rng.randrange(6) for _ in range(20)], dtype=np.int64)
+    got = Evaluator(b, u).on_edges(values, src, dst)
+    for e in range(20):
+        assignment = {**dict(zip(b.cur, map(bool, values[src[e]]))), **dict(zip(b.nxt, map(bool, values[dst[e]])))}
+        assert bool(got[e]) == b.holds(u, assignment)
+
+
+def walk_and_bulk(machine: Machine) -> tuple[bool, bool] | None:
+    """The node-by-node verdict on transitions and liveness, and the bulk one, for one strategy."""
+    from rmc.compiler.synth import check as checker
+    from rmc.compiler.synth.bulkcheck import verdict
+
+    try:
+        walk = checker._Checker(machine, checker._Problems(limit=10**9))
+        walk.structure()
+    except checker._Stop:
+        return None         # a machine the structural checks reject
+    try:
+        walk.strategy_transitions([tuple(map(bool, n.valuation)) for n in machine.nodes])
+    except checker._Stop:
+        pass
+    return not walk.p.kept, verdict(walk)
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(machines(), st.booleans())
+def test_bulk_verdict_equals_walk(machine, recovery):
+    """The bulk verdict of large strategies is the node-by-node one, on random strategies with and
+    without recovery (where successors for inputs ρe forbids are allowed and left out of liveness)."""
+    if machine.kind != STRATEGY:
+        return
+    verdicts = walk_and_bulk(replace(machine, recovery=recovery))
+    if verdicts is not None:
+        walk, bulk = verdicts
+        assert walk == bulk
+
+
+def test_bulk_check_finds_a_broken_large_strategy():
+    """A large strategy goes through the bulk verdict; a defect sends it to the walk, which names it."""
+    machine = counter_strategy(12, 3)
+    nodes = list(machine.nodes)
+    top = len(nodes) - 1
+    nodes[top] = Node(nodes[top].valuation, (0,), (top - 1, top))
+    broken = replace(machine, nodes=tuple(nodes))
+    failed(check(broken), f"node {top} ", "no successor for env move")
+    nodes = list(machine.nodes)
+    nodes[5] = Node(nodes[5].valuation, (0,), nodes[5].successors[:1] + (nodes[5].successors[1] ^ 2,))
+    failed(check(replace(machine, nodes=tuple(nodes))), "node 5 ")

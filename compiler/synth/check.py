@@ -35,6 +35,7 @@ from .machine import COUNTERSTRATEGY, STRATEGY, Machine
 from .cudd import cudd as _dd
 
 LIMIT = 20          # problems kept in a report
+BULK_EDGES = 4096   # strategies with more edges are first checked in bulk (`bulkcheck`)
 SHOW_NODES = 8      # node indices shown for a strongly connected component
 SHOW_CYCLE = 12     # nodes shown of a witness cycle
 SHOW_BITS = 8       # inputs (or outputs) beyond which only the set bits are shown
@@ -392,7 +393,16 @@ class _Checker:
                 x = self.pick(missing, b.cur[:self.n_in])
                 self.p.add(f"no initial node for input [{self.show(x, m.inputs)}], which satisfies env "
                            f"init ({b.count(missing, self.n_in)} such inputs uncovered)")
+        if sum(len(node.successors) for node in m.nodes) > BULK_EDGES:
+            from .bulkcheck import verdict
 
+            if verdict(self):
+                return      # the walk would find nothing; it runs to say what is wrong
+        self.strategy_transitions(vals)
+
+    def strategy_transitions(self, vals: list[tuple[bool, ...]]) -> None:
+        """Node by node: a legal successor for every env move, safe answers, then liveness."""
+        m, b, bdd = self.m, self.b, self.b.manager
         cache: dict[tuple[bool, ...], tuple] = {}
         next_assign: dict[int, dict] = {}
         edges: list[Edge] = []
