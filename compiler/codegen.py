@@ -50,7 +50,7 @@ from ..runtime.controller import FORMAT, VERSION
 from ..runtime.deadlock import SensingSettings
 from ..runtime.planner import Settings
 from .diagnostics import Diagnostic, Label
-from .encoding import decode_valuation
+from .encoding import bit_names
 from .ir import ENV, Formula, Spec
 from .printers.json import expr_to_json
 
@@ -112,14 +112,15 @@ def naming_warnings(mission) -> list[Diagnostic]:
 def automaton_of(machine, spec: Spec) -> Automaton:
     """The compact form of an explicit strategy over `spec`'s (user-level) variables."""
     variables = tuple(AutomatonVariable(v.name, v.owner, v.domain) for v in spec.variables)
-    names = machine.variables
+    column = {name: c for c, name in enumerate(machine.variables)}
+    bits = np.array([n.valuation for n in machine.nodes], dtype=np.int64).reshape(len(machine.nodes), -1)
     values = np.zeros((len(machine.nodes), len(variables)), dtype=np.int64)
-    for i, node in enumerate(machine.nodes):
-        decoded = decode_valuation(spec, dict(zip(names, node.valuation)))
-        for k, v in enumerate(variables):
-            value = decoded[v.name]
-            assert value is not None, (v.name, i)    # strategies keep every enumeration in its domain
-            values[i, k] = v.code(value)
+    for k, v in enumerate(spec.variables):
+        # an enumeration's code is the binary number of its bits (encoding.decode), bit 0 first
+        for j, name in enumerate(bit_names(v)):
+            values[:, k] |= bits[:, column[name]] << j
+        if not v.is_bool:
+            assert (values[:, k] < len(v.domain)).all(), v.name  # strategies keep every enumeration in its domain
     counts = np.array([len(n.successors) for n in machine.nodes], dtype=np.int64)
     offsets = np.concatenate([[0], np.cumsum(counts)])
     successors = np.array([s for n in machine.nodes for s in n.successors], dtype=np.int64)

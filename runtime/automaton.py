@@ -74,7 +74,7 @@ class Variable:
 
 
 def _pack(a: np.ndarray, dtype: str) -> str:
-    return base64.b64encode(zlib.compress(np.ascontiguousarray(a, dtype=dtype).tobytes(), 9)).decode("ascii")
+    return base64.b64encode(zlib.compress(np.ascontiguousarray(a, dtype=dtype).tobytes(), 6)).decode("ascii")
 
 
 def _unpack(text: Any, dtype: str, count: int, where: str) -> np.ndarray:

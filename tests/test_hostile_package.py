@@ -337,7 +337,10 @@ try:
     Package.load(sys.argv[1])
 except ControllerError as exc:
     print(exc)
-    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+    # the high-water mark of this process's own memory: ru_maxrss would also count the test
+    # process it was forked from
+    status = open("/proc/self/status").read()
+    print(next(line.split()[1] for line in status.splitlines() if line.startswith("VmHWM:")))
 """
 
 

@@ -63,9 +63,10 @@ class Machine:
     def __post_init__(self) -> None:
         assert self.kind in (STRATEGY, COUNTERSTRATEGY), self.kind
         width = len(self.inputs) + len(self.outputs)
+        count = len(self.nodes)
         for n in self.nodes:
             assert len(n.valuation) == width, (len(n.valuation), width)
-            assert all(0 <= s < len(self.nodes) for s in n.successors), n
+            assert not n.successors or (min(n.successors) >= 0 and max(n.successors) < count), n
 
     @property
     def variables(self) -> tuple[str, ...]:

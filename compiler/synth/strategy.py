@@ -224,7 +224,7 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_stat
                 n_init += len(rows)
     node_keys = np.concatenate(keys) if keys else np.zeros((0, words + 1), dtype=np.uint64)
     count = len(node_keys)
-    index = _KeyIndex(node_keys)
+    index = _KeyIndex(node_keys, width)
 
     # list edges per (j, k) from the reached states; successors ordered by their key
     pair_columns = dict(columns)
@@ -263,18 +263,27 @@ def _sorted_rows(rows: np.ndarray) -> np.ndarray:
 
 
 class _KeyIndex:
-    """Positions of multi-word keys in a table of distinct keys (vectorized binary search)."""
+    """Positions of multi-word keys in a table of distinct keys (vectorized binary search). Keys
+    that fit in 63 bits (state bits and goal) are searched as integers, others bytewise."""
 
-    def __init__(self, table: np.ndarray):
-        self.width = table.shape[1]
-        self.dtype = np.dtype((np.void, 8 * self.width))
-        packed = np.ascontiguousarray(_big_endian(table)).view(self.dtype).ravel()
+    def __init__(self, table: np.ndarray, width: int):
+        self.shift = None
+        goal_bits = int(table[:, -1].max()).bit_length() if len(table) else 0
+        if table.shape[1] == 2 and width + goal_bits <= 63:
+            self.shift = np.uint64(goal_bits)
+        packed = self._pack(table)
         self.order = np.argsort(packed, kind="stable")
         self.sorted = packed[self.order]
         assert len(np.unique(self.sorted)) == len(self.sorted), "node keys are distinct"
 
+    def _pack(self, keys: np.ndarray) -> np.ndarray:
+        if self.shift is not None:
+            return ((keys[:, 0] << self.shift) | keys[:, 1]).astype(np.int64)
+        dtype = np.dtype((np.void, 8 * keys.shape[1]))
+        return np.ascontiguousarray(_big_endian(keys)).view(dtype).ravel()
+
     def lookup(self, keys: np.ndarray) -> np.ndarray:
-        packed = np.ascontiguousarray(_big_endian(keys)).view(self.dtype).ravel()
+        packed = self._pack(keys)
         at = np.searchsorted(self.sorted, packed)
         assert np.all(at < len(self.sorted)) and np.all(self.sorted[np.minimum(at, len(self.sorted) - 1)] == packed), \
             "every successor is a node"
