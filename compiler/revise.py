@@ -187,13 +187,14 @@ class _Game:
     def with_assumptions(self, assumptions):
         return self.game.with_env_safety([self.part(a) for a in assumptions])
 
-    def solve(self, assumptions, *, complete: bool, start=None):
-        """Solve with these assumptions; an incomplete solve starts with the goal that lost the last
-        one that stopped early (pruning trials often fail on the same goal)."""
+    def solve(self, assumptions, *, complete: bool, warm=None):
+        """Solve with these assumptions, warmed by `warm` (a complete solution with a superset of
+        them, see `gr1.solve`); an incomplete solve starts with the goal that lost the last one that
+        stopped early (pruning trials often fail on the same goal)."""
         from .synth.gr1 import solve
 
         solution = solve(self.with_assumptions(assumptions), robotics_init=self.robotics_init,
-                         stop_early=not complete, start=start, first_goal=None if complete else self.lost)
+                         stop_early=not complete, warm=warm, first_goal=None if complete else self.lost)
         self.lost = solution.stats.get("lost_at_goal", self.lost)
         return solution
 
@@ -225,7 +226,7 @@ class _Game:
         return self.game.peak_nodes()
 
 
-def _prune(game: _Game, kept: list[Assumption], Z) -> tuple[list[Assumption], list[Assumption]]:
+def _prune(game: _Game, kept: list[Assumption], solution) -> tuple[list[Assumption], list[Assumption]]:
     """The assumptions left after dropping every one the others make unnecessary, and those dropped.
 
     `never` ones are tried first (dropping them keeps the weaker `again` ones where both would do),
@@ -234,30 +235,30 @@ def _prune(game: _Game, kept: list[Assumption], Z) -> tuple[list[Assumption], li
     solving (`_unused`). Then a group is dropped whole when the rest stays realizable, else its halves
     are tried in turn: one realizable trial then drops many. An assumption kept stays needed as more
     are dropped (fewer assumptions never help the system), so every one left is needed given the
-    others. Each trial starts νZ from `Z`, which contains the winning region of every trial: a trial
-    only removes assumptions, so its winning region lies within the last realizable one's."""
+    others. Each trial is warmed by the last realizable solution (`solution`, complete): a trial only
+    removes assumptions from its set, so its winning region and νX iterates lie within that one's."""
     order = [a for a in reversed(kept) if a.kind == NEVER] + [a for a in reversed(kept) if a.kind == AGAIN]
     current = list(kept)
     dropped: list[Assumption] = []
 
     def sweep() -> None:
         nonlocal current
-        unused = _unused(game, current, [a for a in order if a in current], Z)
+        unused = _unused(game, current, [a for a in order if a in current], solution.Z)
         if unused:
             gone = set(unused)
             current = [b for b in current if b not in gone]
             dropped.extend(unused)
 
     def drop(group: list[Assumption]) -> None:
-        nonlocal current, Z
+        nonlocal current, solution
         group = [a for a in group if a in current]
         if not group:
             return
         gone = set(group)
         trial = [b for b in current if b not in gone]
-        attempt = game.solve(trial, complete=False, start=Z)
+        attempt = game.solve(trial, complete=False, warm=solution)
         if attempt.realizable:
-            current, Z = trial, attempt.Z
+            current, solution = trial, attempt
             dropped.extend(group)
             sweep()
         elif len(group) > 1:
@@ -289,20 +290,49 @@ def _unused(game: _Game, current: list[Assumption], candidates: list[Assumption]
         frontier = image & ~reached
         reached |= frontier
     base = reached & game.game.env_trans_all()
+    others = _Conjunction(bdd, [game.part(b) for b in current])
+    position = {b: k for k, b in enumerate(current)}
     chosen: list[Assumption] = []
     forbidden = bdd.true        # the conjunction of the chosen ones
     for a in candidates:
         trial = forbidden & game.part(a)
-        allowed = base
-        for b in current:
-            if b is not a and b not in chosen:
-                allowed &= game.part(b)
-                if allowed == bdd.false:
-                    break
+        allowed = base & others.without(position[a])     # the chosen ones are already gone
         if (allowed & ~trial) == bdd.false:
             chosen.append(a)
             forbidden = trial
+            others.remove(position[a])
     return chosen
+
+
+class _Conjunction:
+    """The conjunction of a list of BDDs as a balanced tree: the conjunction of all but one, and
+    removing one, cost a logarithmic number of conjunctions."""
+
+    def __init__(self, bdd, parts: list):
+        self.true = bdd.true
+        self.size = 1
+        while self.size < len(parts):
+            self.size *= 2
+        self.tree = [bdd.true] * (2 * self.size)
+        self.tree[self.size:self.size + len(parts)] = parts
+        for k in range(self.size - 1, 0, -1):
+            self.tree[k] = self.tree[2 * k] & self.tree[2 * k + 1]
+
+    def without(self, index: int):
+        """The conjunction of every part but `index`."""
+        u = self.true
+        k = self.size + index
+        while k > 1:
+            u &= self.tree[k ^ 1]
+            k //= 2
+        return u
+
+    def remove(self, index: int) -> None:
+        k = self.size + index
+        self.tree[k] = self.true
+        while k > 1:
+            k //= 2
+            self.tree[k] = self.tree[2 * k] & self.tree[2 * k + 1]
 
 
 def _with_assumptions(spec: Spec, assumptions, texts: Callable[[Assumption], str] | None) -> Spec:
@@ -365,7 +395,7 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
 
         pruned: list[Assumption] = []
         if solution.realizable and prune and kept:
-            kept, pruned = _prune(game, kept, solution.Z)
+            kept, pruned = _prune(game, kept, solution)
             if pruned:
                 say(f"pruned {len(pruned)} assumption(s) the others make unnecessary")
     except KeyboardInterrupt:

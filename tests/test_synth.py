@@ -508,3 +508,27 @@ def test_warm_start_from_a_stronger_environment_reaches_the_same_fixpoint(s, cut
     warm = solve(game, stop_early=False, start=Z_strong)
     assert warm.Z == plain.Z and warm.realizable == plain.realizable
     assert (plain.Z & ~Z_strong) == game.bdd.false
+
+
+@settings(max_examples=80, deadline=None)
+@given(s=random_specs(), cut=st.integers(0, 3), goal=st.integers(0, 2))
+def test_warm_iterates_from_a_stronger_environment_reach_the_same_fixpoint(s, cut, goal):
+    """Every νX of the first pass started from the iterates of the game with more env safety (and
+    νZ from its winning region) gives the same winning region, complete or stopped early, and the
+    same rings to extract a strategy from."""
+    from rmc.compiler.synth.bdd import Game
+    from rmc.compiler.synth.gr1 import solve
+
+    weak = replace(s, env_safety=s.env_safety[:cut])
+    game = Game.build(weak)
+    strong = game.with_env_safety([game.translate(f.expr) for f in s.env_safety[cut:]])
+    warm = solve(strong, stop_early=False)
+    plain = solve(game, stop_early=False, rings=True)
+    warmed = solve(game, stop_early=False, warm=warm, rings=True)
+    assert warmed.Z == plain.Z and warmed.realizable == plain.realizable
+    assert [r.Y for r in warmed.rings] == [r.Y for r in plain.rings]
+    early = solve(game, warm=warm, first_goal=goal)
+    assert early.realizable == plain.realizable
+    # the iterates of a solve warmed twice are those of the same game again
+    again = solve(game, stop_early=False, warm=warmed)
+    assert again.Z == plain.Z

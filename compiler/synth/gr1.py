@@ -50,13 +50,15 @@ class Rings:
 
 @dataclass
 class Solution:
-    """The result of `solve`: the winning region Z (exact when `complete`)."""
+    """The result of `solve`: the winning region Z (exact when `complete`). `rows`: per system goal,
+    the νX iterates of its last pass and whether their last row used the final Y (for `warm`)."""
 
     Z: Function
     realizable: bool
     complete: bool
     rings: list[Rings] | None
     stats: dict = field(default_factory=dict)
+    rows: list | None = None
 
 
 def initial_ok(game: Game, Z: Function, robotics_init: bool) -> bool:
@@ -73,7 +75,7 @@ def initial_ok(game: Game, Z: Function, robotics_init: bool) -> bool:
 
 def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
           stop_early: bool = True, recycle: bool = True, start: Function | None = None,
-          first_goal: int | None = None) -> Solution:
+          first_goal: int | None = None, warm: Solution | None = None) -> Solution:
     """The system's winning region (Eq. (1) of BJPPS 2012, transition-based as slugs).
 
     With `rings`, keep the Y and X iterates of the last Z iteration (the strategy's memory).
@@ -86,6 +88,11 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
     `first_goal` is the system goal processed first in each Z pass (without `rings`): with
     `stop_early`, the goal that lost an initial state in a similar game (`stats["lost_at_goal"]`)
     usually loses it again at once. The order changes the iterates, not the fixpoint.
+    `warm` is a complete solution of the same game with more environment safety, same goals: its
+    winning region and νX iterates contain this game's (cpre only shrinks when the environment may
+    do more, and every iterate is monotone in cpre, Z and the Y below it), so νZ starts from its Z
+    and every νX of the first pass from the X of the same (j, m, i) there, as later passes start
+    from the pass before.
     """
     bdd = game.bdd
     prime = game.prime
@@ -95,13 +102,17 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
     stats = {"z_iterations": 0, "y_iterations": 0, "x_iterations": 0}
     t0 = time.perf_counter()
 
+    if warm is not None:
+        assert warm.complete and warm.rows is not None, "a complete solution warms a solve"
+        start = warm.Z if start is None else start & warm.Z
     Z = true if start is None else start
     order = list(range(len(game.sys_goals)))
     if first_goal is not None and not rings and 0 <= first_goal < len(order):
         order.remove(first_goal)
         order.insert(0, first_goal)
     # previous pass: per goal j, (rows of X per m, whether the last row used the final Y of j)
-    previous: list[tuple[list[list[Function]], bool] | None] = [None] * len(game.sys_goals)
+    previous: list[tuple[list[list[Function]], bool] | None] = \
+        list(warm.rows) if warm is not None and recycle else [None] * len(game.sys_goals)
     while True:
         stats["z_iterations"] += 1
         changed = False
@@ -167,4 +178,4 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
             break
     realizable = initial_ok(game, Z, robotics_init)
     stats["solve_seconds"] = time.perf_counter() - t0
-    return Solution(Z, realizable, True, pass_rings if rings else None, stats)
+    return Solution(Z, realizable, True, pass_rings if rings else None, stats, previous)
