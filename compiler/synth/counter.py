@@ -31,11 +31,16 @@ from .machine import COUNTERSTRATEGY, MAX_EDGES, MAX_STATES, Machine, MachineToo
 @dataclass
 class EnvLevel:
     """Level k+1 of the environment's μZ: per system goal j, Y[j] = Y_j(Z_k) and, per environment
-    goal i, the rings X[j][i] (X[j][i][0] = ∅, increasing, the last one equal to Y[j])."""
+    goal i, the rings X[j][i] (X[j][i][0] = ∅, increasing, the last one equal to Y[j]).
+
+    `steps[j][i][r]` (r ≥ 1) is ∃y'. ρs ∧ ¬((¬G_j ∨ Z_k') ∧ Y[j]' ∧ (A_i ∨ X[j][i][r-1]')) over
+    (x, y, x'): the inputs after which some answer leaves the target of ring r, so ring r is
+    X[j][i][r] = ¬∀x'. (ρe ⇒ steps[j][i][r]) (kept for the ranking moves of `cuts`)."""
 
     below: Function          # Z_k
     Y: list[Function]
     X: list[list[list[Function]]]
+    steps: list[list[list[Function | None]]]
 
 
 def env_solve(game: Game, start: Function) -> tuple[Function, list[EnvLevel]]:
@@ -50,7 +55,7 @@ def env_solve(game: Game, start: Function) -> tuple[Function, list[EnvLevel]]:
     while True:
         Z_next = Z
         Zp = prime(Z)
-        Ys, Xs = [], []
+        Ys, Xs, Ss = [], [], []
         for j, nG in enumerate(not_G):
             escape = nG | Zp
             Y = start
@@ -59,29 +64,33 @@ def env_solve(game: Game, start: Function) -> tuple[Function, list[EnvLevel]]:
                 # ecpre(live ∧ (A ∨ X')) = ¬∀x'(ρe ⇒ ∃y'. ρs ∧ (¬live ∨ (¬A ∧ ¬X'))), and ∃y'
                 # distributes over ∨: the ¬live part is the same for every X
                 dead_step = game.sys_step(~live)
-                rings_j = []
+                rings_j, steps_j = [], []
                 Y_new = Y
                 for A in game.env_goals:
                     X = bdd.false
-                    rings = [X]
+                    rings, steps = [X], [None]
                     not_A = ~A
                     while True:
-                        X_next = ~game.env_forall(dead_step | game.sys_step(not_A & ~prime(X)))
+                        step = dead_step | game.sys_step(not_A & ~prime(X))
+                        X_next = ~game.env_forall(step)
                         if X_next == X:
                             break
                         X = X_next
                         rings.append(X)
+                        steps.append(step)
                     rings_j.append(rings)
+                    steps_j.append(steps)
                     Y_new = Y_new & X
                 if Y_new == Y:
                     break
                 Y = Y_new
             Ys.append(Y)
             Xs.append(rings_j)
+            Ss.append(steps_j)
             Z_next = Z_next | Y
         if Z_next == Z:
             return Z, levels
-        levels.append(EnvLevel(Z, Ys, Xs))
+        levels.append(EnvLevel(Z, Ys, Xs, Ss))
         Z = Z_next
 
 

@@ -99,17 +99,15 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
     # the ranking moves of each memory (j, i), from every state of W
     strategy = [[W & dead for _i in range(n_i)] for _j in range(n_j)]
     for level in levels:
-        below_p = game.prime(level.below)
-        for j, G in enumerate(game.sys_goals):
+        for j in range(n_j):
             Y = level.Y[j] & ~level.below & ~has_dead
-            escape = (~G | below_p) & game.prime(level.Y[j])
-            for i, A in enumerate(game.env_goals):
+            for i in range(n_i):
                 rings = level.X[j][i]
                 for r in range(1, len(rings)):
                     cell = rings[r] & ~rings[r - 1] & Y
                     if cell != bdd.false:
-                        target = escape & (A | game.prime(rings[r - 1]))
-                        strategy[j][i] |= cell & rho_e & ~game.sys_step(~target)
+                        # every answer reaches ((¬G_j ∨ Z_(L-1)') ∧ Y_j' ∧ (A_i ∨ X[r-1]'))
+                        strategy[j][i] |= cell & rho_e & ~level.steps[j][i][r]
     for row in strategy:
         for i, m in enumerate(row):
             row[i] = m & (quiet | ~bdd.quantify(m & quiet, game.xp))
