@@ -624,20 +624,28 @@ def test_synthesized_machines_pass(name, robotics):
         check(machine).raise_if_failed()
 
 
+def random_formula(rng: random.Random, bits: int, least: int):
+    """A checker BDD manager over `bits` bits and a random formula of `least` to 12 literals, built
+    with ∧, ∨, nand and ⇔ (so complemented edges occur)."""
+    from rmc.compiler.synth.check import _Bdd
+
+    b = _Bdd([f"b{i}" for i in range(bits)])
+    bdd = b.manager
+    u = bdd.true if rng.random() < 0.5 else bdd.false
+    for _ in range(rng.randint(least, 12)):
+        lit = bdd.var(rng.choice(b.cur + b.nxt))
+        lit = ~lit if rng.random() < 0.5 else lit
+        u = {0: u & lit, 1: u | lit, 2: ~(u & lit), 3: u.equiv(lit)}[rng.randrange(4)]
+    return b, u
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_walk_evaluation_equals_restriction(seed):
     """The checker's BDD walk (complemented edges included) agrees with dd's `let` on random formulas."""
-    from rmc.compiler.synth.check import _Bdd
-
     rng = random.Random(seed)
-    b = _Bdd([f"b{i}" for i in range(6)])
+    b, u = random_formula(rng, 6, 1)
     bdd = b.manager
-    u = bdd.true if rng.random() < 0.5 else bdd.false
-    for _ in range(rng.randint(1, 12)):
-        lit = bdd.var(rng.choice(b.cur + b.nxt))
-        lit = ~lit if rng.random() < 0.5 else lit
-        u = {0: u & lit, 1: u | lit, 2: ~(u & lit), 3: u.equiv(lit)}[rng.randrange(4)]
     for _ in range(8):
         assignment = {v: rng.random() < 0.5 for v in b.cur + b.nxt}
         assert b.holds(u, assignment) == (bdd.let(assignment, u) == bdd.true)
@@ -651,16 +659,9 @@ def test_bulk_evaluation_equals_walk(seed):
     import numpy as np
 
     from rmc.compiler.synth.bulkcheck import Evaluator
-    from rmc.compiler.synth.check import _Bdd
 
     rng = random.Random(seed)
-    b = _Bdd([f"b{i}" for i in range(5)])
-    bdd = b.manager
-    u = bdd.true if rng.random() < 0.5 else bdd.false
-    for _ in range(rng.randint(0, 12)):
-        lit = bdd.var(rng.choice(b.cur + b.nxt))
-        lit = ~lit if rng.random() < 0.5 else lit
-        u = {0: u & lit, 1: u | lit, 2: ~(u & lit), 3: u.equiv(lit)}[rng.randrange(4)]
+    b, u = random_formula(rng, 5, 0)
     values = np.array([[rng.random() < 0.5 for _ in range(5)] for _ in range(6)], dtype=bool)
     src = np.array([rng.randrange(6) for _ in range(20)], dtype=np.int64)
     dst = np.array([rng.randrange(6) for _ in range(20)], dtype=np.int64)
