@@ -163,20 +163,24 @@ def test_allowed_variables_follow_slugs():
     assert one("& a' c'", "[SYS_LIVENESS]") == And((Next(Var("a")), Next(Var("c"))))
 
 
-def test_long_and_deep_lines_are_fast():
+def test_long_and_deep_lines_are_read():
+    """50,000 operators wide or deep: the reader is iterative (no recursion limit); its speed is
+    measured by bench/frontend.py, not here."""
     n = 50_000
     wide = "& " * n + " ".join(["a", "b"] * ((n + 2) // 2))[: 2 * (n + 1) - 1]
     deep = "! " * n + "a"
     zigzag = "& a | b " * (n // 2) + "c"
-    started = time.perf_counter()
     e = one(wide)
     assert isinstance(e, And) and len(e.args) == n + 1
     e = one(deep)
     for _ in range(n):
         e = e.arg
     assert e == Var("a")
-    one(zigzag)
-    assert time.perf_counter() - started < 2.0
+    e = one(zigzag)
+    for _ in range(n // 2):
+        assert isinstance(e, And) and e.args[0] == Var("a")
+        e = e.args[1].args[1]
+    assert e == Var("c")
 
 
 # --------------------------------------------------------------------------- diagnostics (goldens)
