@@ -31,38 +31,29 @@ class Evaluator:
     constant true; a path ends there, complemented an odd number of times for false."""
 
     def __init__(self, b, u):
-        true_id = b.true_id
-        index = {true_id: 0}
-        side, col, lo, lo_neg, hi, hi_neg = [-1], [0], [0], [False], [0], [False]
-        order = []
+        index = {b.true_id: 0}
+        nodes = []                      # the regular nodes below u, in the order they are indexed
         stack = [u]
         while stack:
             f = stack.pop()
             key = int(f) & ~1
-            if key in index:
-                continue
-            index[key] = len(side)
-            name = f.var
-            side.append(CUR if name[0] == "c" else NXT)
-            col.append(int(name[1:]))
-            for x in (lo, lo_neg, hi, hi_neg):
-                x.append(0)
-            order.append((key, f))
-            stack.append(f.low)
-            stack.append(f.high)
-        for key, f in order:
-            k = index[key]
-            low, high = f.low, f.high
-            lo[k], lo_neg[k] = index[int(low) & ~1], bool(low.negated)
-            hi[k], hi_neg[k] = index[int(high) & ~1], bool(high.negated)
-        self.root = index[int(u) & ~1]
-        self.root_neg = bool(u.negated)
-        self.side = np.array(side, dtype=np.int8)
-        self.col = np.array(col, dtype=np.int64)
-        self.lo = np.array(lo, dtype=np.int64)
-        self.hi = np.array(hi, dtype=np.int64)
-        self.lo_neg = np.array(lo_neg, dtype=bool)
-        self.hi_neg = np.array(hi_neg, dtype=bool)
+            if key not in index:
+                index[key] = len(nodes) + 1
+                nodes.append(f)
+                stack += (f.low, f.high)
+
+        def child(f) -> tuple[int, bool]:
+            return index[int(f) & ~1], bool(f.negated)
+
+        low = [child(f.low) for f in nodes]
+        high = [child(f.high) for f in nodes]
+        self.side = np.array([-1] + [CUR if f.var[0] == "c" else NXT for f in nodes], dtype=np.int8)
+        self.col = np.array([0] + [int(f.var[1:]) for f in nodes], dtype=np.int64)
+        self.lo = np.array([0] + [k for k, _ in low], dtype=np.int64)
+        self.hi = np.array([0] + [k for k, _ in high], dtype=np.int64)
+        self.lo_neg = np.array([False] + [neg for _, neg in low], dtype=bool)
+        self.hi_neg = np.array([False] + [neg for _, neg in high], dtype=bool)
+        self.root, self.root_neg = child(u)
         self.constant = None if self.root else not self.root_neg
         cur = self.col[1:][self.side[1:] == CUR]
         nxt = self.col[1:][self.side[1:] == NXT]
