@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+import zlib
 
 import numpy as np
 import pytest
+from scipy.optimize import linprog
 
 from rmc.runtime import models as md
 from rmc.runtime.models import State
@@ -26,7 +28,16 @@ def test_zero_error_when_the_reference_is_the_current_motion():
 
 
 def sample_in(G, h, rng, n, scale, k=40):
-    U = rng.uniform(-scale, scale, (4000, n))
+    """Up to k uniform samples of {u : G u <= h}, drawn in the polytope's bounding box so that small
+    sets (a quadrotor's at small epsilon) are sampled as densely as large ones."""
+    bounds = [(-scale, scale)] * n
+    lo, hi = np.empty(n), np.empty(n)
+    for i in range(n):
+        c = np.zeros(n)
+        c[i] = 1.0
+        lo[i] = linprog(c, A_ub=G, b_ub=h, bounds=bounds).x[i]
+        hi[i] = linprog(-c, A_ub=G, b_ub=h, bounds=bounds).x[i]
+    U = rng.uniform(lo, hi, (4000, n))
     return U[np.all(U @ G.T <= h, axis=1)][:k]
 
 
@@ -35,7 +46,7 @@ def test_every_reference_in_the_motion_set_is_tracked_within_epsilon(name, eps):
     """Eq. (1): γ(z, u) ≤ ε for u ∈ R̂(z, ε), by simulation of the controller from random states."""
     m = md.model(name)
     n = m.dimension
-    rng = np.random.default_rng(hash((name, eps)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(f"{name} {eps}".encode()))
     checked = 0
     for _ in range(6):
         if name == "quadrotor":
