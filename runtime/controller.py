@@ -294,8 +294,9 @@ class RobotCommand:
 @dataclass
 class DeadlockEvent:
     """A sensed deadlock: when, which robots, where they were and where they headed, the input it
-    raised (None when the spec has none: no deadlock resolution), whether the strategy answered, and
-    how many times it was sensed again while it lasted."""
+    raised (None when the spec has none: no deadlock resolution), whether the strategy answered, how
+    many times it was sensed again while it lasted, and when its robots became slow (`onset`: the
+    sensor's dwell began; `time` is when the dwell ended)."""
 
     time: float
     robots: tuple[str, ...]
@@ -304,6 +305,7 @@ class DeadlockEvent:
     input: str | None
     answered: bool
     repeats: int = 0
+    onset: float | None = None
 
 
 @dataclass(frozen=True)
@@ -572,7 +574,7 @@ class Controller:
         counts as a repeat of the last event, not as a new one."""
         pkg = self.package
         e = DeadlockEvent(time, d.robots, tuple(regions[r] for r in d.robots),
-                          tuple(out[pkg.robot(r).target] for r in d.robots), d.input, answered)
+                          tuple(out[pkg.robot(r).target] for r in d.robots), d.input, answered, onset=d.onset)
         last = self._open.get(d.robots)
         if last is not None and (last.regions, last.targets) == (e.regions, e.targets):
             last.repeats += 1
@@ -611,11 +613,7 @@ class Controller:
                                                 f"stopped: outside every region of map `{self.workspace.name}`")
                 continue
             aim = self.waypoints.aim(region, target, p)
-            reach = planner.dilated_radius if p.size == 2 else math.hypot(planner.dilated_radius,
-                                                                           planner.dilated_half_height)
-            allowed = {region, target} | self._touched(p, reach)
-            ext = planner.local_extent
-            static = self.blocked.pieces(sorted(allowed), p - ext, p + ext)
+            static = self.static_pieces(planner, p, region, target)
             neighbours = [agents[n] for n in self.robots if n != r.name] + cooperative
             room = _stopping_distance(planner, o.velocity)
             obstacles = [replace(x, radius=x.radius + room) for x in others]
@@ -623,6 +621,15 @@ class Controller:
             commands[r.name] = RobotCommand(cmd.velocity, region, target, aim, actions, cmd.status, cmd.reason,
                                             cmd.timing.get("total_ms", 0.0))
         return commands
+
+    def static_pieces(self, planner: LocalPlanner, p: np.ndarray, region: str, target: str) -> list[np.ndarray]:
+        """The static obstacles of one planning step near p: the space outside the region an agent is
+        in, the one it heads for, and every region its dilated shape overlaps (`navigable`)."""
+        reach = planner.dilated_radius if p.size == 2 else math.hypot(planner.dilated_radius,
+                                                                       planner.dilated_half_height)
+        allowed = {region, target} | self._touched(p, reach)
+        ext = planner.local_extent
+        return self.blocked.pieces(sorted(allowed), p - ext, p + ext)
 
     def _touched(self, p: np.ndarray, reach: float) -> set[str]:
         """Regions within `reach` of the robot's centre: never an obstacle while the robot overlaps them."""

@@ -15,7 +15,7 @@ time"); others wait for the next update.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
@@ -32,6 +32,7 @@ class SensingSettings:
 class Detection:
     robots: tuple[str, ...]
     input: str | None             # the deadlock input to raise; None when the spec has none for it
+    onset: float = field(default=0.0, compare=False)   # when the robots became slow (the dwell began)
 
 
 class DeadlockSensor:
@@ -73,9 +74,11 @@ class DeadlockSensor:
             for b in stuck[i + 1:]:
                 gap = float(np.linalg.norm(np.subtract(positions[a], positions[b]))) - self.radii[a] - self.radii[b]
                 if gap < s.distance:
+                    onset = min(self._slow_since[a], self._slow_since[b])
                     for r in (a, b):
                         self._slow_since[r] = time
-                    return Detection((a, b), self.pairs.get(tuple(sorted((a, b)))))
+                    return Detection((a, b), self.pairs.get(tuple(sorted((a, b)))), onset)
         a = stuck[0]
+        onset = self._slow_since[a]
         self._slow_since[a] = time
-        return Detection((a,), self.singles.get(a))
+        return Detection((a,), self.singles.get(a), onset)

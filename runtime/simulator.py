@@ -153,9 +153,9 @@ class _Obstacle:
         if self.planner is None:
             self._walk(goal, dt, robots)
         else:
-            allowed = sorted({self.region, self.target})
-            ext = self.planner.local_extent
-            static = self.ctl.blocked.pieces(allowed, p - ext, p + ext)
+            # like a robot's: the regions it is in, heads for and overlaps (an obstacle in a doorway
+            # overlaps the region behind it, which must not be a wall to it)
+            static = self.ctl.static_pieces(self.planner, p, self.region, self.target)
             cmd = self.planner.step(self.state, goal, robots, (), static=static)
             self.state, _ = md.advance(self.model, self.state, cmd.velocity, dt)
         seen = self.ctl.workspace.locate(self.position)
@@ -434,7 +434,7 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
     events = [asdict(e) for e in ctl.events]
     resolved = 0
     for e in events:
-        e["resolved"] = _resolved(e, region_log, target_log, settings.resolve_window, dt)
+        e.update(_resolution(e, region_log, target_log, settings.resolve_window, dt))
         resolved += e["resolved"]
     metrics = {
         "seed": seed,
@@ -459,18 +459,38 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
                   target_log, events, [asdict(v) for v in ctl.violations], contacts, pkg)
 
 
-def _resolved(event: dict, regions: dict[str, list[str]], targets: dict[str, list[str]], window: float,
-              dt: float) -> bool:
+def _resolution(event: dict, regions: dict[str, list[str]], targets: dict[str, list[str]], window: float,
+                dt: float) -> dict[str, Any]:
     """Whether a robot of the event completed a transition the strategy asked for (it entered the
-    region it was sent to, other than the one it was stuck in) within `window` seconds after it."""
+    region it was sent to, other than the one it was stuck in) within `window` seconds after it
+    (`resolved`), and when, from the deadlock's onset (its robots became slow): `sensing_seconds` to
+    its detection, `redirect_seconds` from detection to the first new target the strategy gave one of
+    its robots (None when none did within the window), `motion_seconds` from that target (or the
+    detection, when the robot went on toward its old one) to entering the region, and
+    `resolution_seconds` from onset to entering it (None when not resolved)."""
     start = int(round(event["time"] / dt))
     stop = start + int(round(window / dt)) + 1
-    for robot, stuck in zip(event["robots"], event["regions"]):
+    onset = event["onset"] if event.get("onset") is not None else event["time"]
+    redirected = entered = None
+    for robot, stuck, old in zip(event["robots"], event["regions"], event["targets"]):
         seen, sent = regions[robot], targets[robot]
+        for k in range(start, min(len(seen), stop)):
+            if sent[k] != old:
+                redirected = k if redirected is None else min(redirected, k)
+                break
         for k in range(start + 1, min(len(seen), stop)):
             if seen[k] != stuck and seen[k] != seen[k - 1] and seen[k] == sent[k - 1]:
-                return True
-    return False
+                entered = k if entered is None else min(entered, k)
+                break
+    detected = event["time"]
+    out = {"resolved": entered is not None, "sensing_seconds": round(detected - onset, 3),
+           "redirect_seconds": None if redirected is None else round(redirected * dt - detected, 3),
+           "motion_seconds": None, "resolution_seconds": None}
+    if entered is not None:
+        since = redirected if redirected is not None and redirected <= entered else start
+        out["motion_seconds"] = round((entered - since) * dt, 3)
+        out["resolution_seconds"] = round(entered * dt - onset, 3)
+    return out
 
 
 # ------------------------------------------------------------------------------ figures
@@ -725,7 +745,7 @@ def run(package: Package | str | Path, args: argparse.Namespace, *, out=None) ->
         _write("animate", args.animate, lambda: animate(result, args.animate))
         result.metrics["animation"] = args.animate
     if args.json:
-        print(json.dumps(result.metrics, indent=2, sort_keys=True), file=out)
+        print(json.dumps(result.metrics | {"events": result.events}, indent=2, sort_keys=True), file=out)
     else:
         render(result, out)
     return 0
@@ -752,6 +772,11 @@ def render(result: Result, out=None) -> None:
     for k, v in rows:
         table.add_row(k, "-" if v is None else str(v))
     console.print(table)
+    for e in result.events[:5]:
+        when = (f"resolved {e['resolution_seconds']:g} s after onset" if e["resolved"] else "not resolved")
+        console.print(f"  deadlock at t = {e['time']:.1f} s: {', '.join(e['robots'])} in {', '.join(e['regions'])} "
+                      f"toward {', '.join(e['targets'])}, " + ("answered" if e["answered"] else "unanswered")
+                      + f", {when}")
     for v in result.violations[:5]:
         console.print(f"  assumption broken at t = {v['time']:.1f} s: {v['text']} ({v['where']})"
                       + ("" if v["answered"] else " — no answer, the controller held its state"))

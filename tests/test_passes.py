@@ -132,11 +132,13 @@ def deadlock_specs(draw):
 
 
 @settings(max_examples=80, deadline=None)
-@given(spec=deadlock_specs(), data=st.data())
-def test_add_deadlock_memory_means_eqs_2_to_5(spec, data):
+@given(spec=deadlock_specs(), data=st.data(), wait=st.booleans())
+def test_add_deadlock_memory_means_eqs_2_to_5(spec, data, wait):
+    """The formulas mean Eqs. (2)-(5), and with `dead_end_wait` the dead-end variant of (2): in a
+    region whose only neighbour is β, a robot remembering β may stay while one of its inputs is up."""
     from rmc.compiler.passes.add_deadlock_memory import AddDeadlockMemory
 
-    out, inverse = AddDeadlockMemory().apply(spec)
+    out, inverse = AddDeadlockMemory(dead_end_wait=wait).apply(spec)
     assert validate(out) == [] and out.passes[-1] == "add-deadlock-memory"
     if not spec.motion.deadlock_inputs:   # nothing can block: the pass changes nothing
         assert out.variables == spec.variables and out.formula_count() == spec.formula_count()
@@ -170,12 +172,17 @@ def test_add_deadlock_memory_means_eqs_2_to_5(spec, data):
         for k, y in enumerate(r.memory):
             if then[y] and k >= len(slots):
                 expected = False                                    # slot unused in this region
-            if then[y] and k < len(slots) and then[r.target] in (here_next, slots[k]):
-                expected = False                                    # (2)
-            if now[y] and stays(r) != then[y]:
-                expected = False                                    # (3) held, cleared on leaving
             edges = ([rises(r.blocked)] if r.blocked else []) + [
                 rises(p.blocked) for p in m.pairs if r.name in (p.first, p.second)]
+            up = ([then[r.blocked]] if r.blocked else []) + [
+                then[p.blocked] for p in m.pairs if r.name in (p.first, p.second)]
+            dead_end = wait and len(slots) == 2 and k == 1
+            if then[y] and k < len(slots) and not dead_end and then[r.target] in (here_next, slots[k]):
+                expected = False                                    # (2)
+            if then[y] and dead_end and not any(up) and then[r.target] == here_next:
+                expected = False                                    # (2), dead-end variant
+            if now[y] and stays(r) != then[y]:
+                expected = False                                    # (3) held, cleared on leaving
             if not now[y] and not any(edges) and then[y]:
                 expected = False                                    # (5)
         if r.blocked and rises(r.blocked) and stuck_slot(r) is not None and not then[r.memory[stuck_slot(r)]]:
@@ -197,3 +204,30 @@ def test_add_deadlock_memory_means_eqs_2_to_5(spec, data):
     assert env_ok == env_expected
     assert [f.expr for f in added("env_liveness")] == [Not(Var(x)) for x in inputs]
     assert [f.expr for f in added("sys_init")] == [Not(Var(y)) for r in m.robots for y in r.memory]
+
+
+@pytest.mark.parametrize("wait", [False, True])
+def test_dead_end_wait_lets_a_blocked_robot_wait_only_while_it_is_blocked(wait):
+    """Two regions a, b (each a dead end): the robot in a heading for b is blocked. Eq. (2) leaves it
+    no target (neither a nor b); the dead-end variant lets it wait in a (or keep heading for b) while
+    the input is up and sends it on toward b once the input falls."""
+    from rmc.compiler.passes.add_deadlock_memory import AddDeadlockMemory
+
+    regions = ("a", "b")
+    r = RobotMotion("r", "r.region", "r.target", "r.blocked")
+    spec = Spec("dead_end", (Variable("r.region", ENV, regions), Variable("r.blocked", ENV),
+                             Variable("r.target", SYS, regions)),
+                motion=Motion((r,), (), regions, (("a", ("a", "b")), ("b", ("a", "b")))))
+    out, _ = AddDeadlockMemory(dead_end_wait=wait).apply(EncodeMotion().apply(spec)[0])
+    rules = [f.expr for f in out.sys_safety if f.provenance.origin == "add-deadlock-memory"]
+
+    def allowed(now: dict, then: dict) -> bool:
+        base = {"r.region": "a", "r.memory.0": False, "r.memory.1": False}
+        return all(evaluate(e, base | now, base | then) for e in rules)
+
+    blocked = {"r.target": "b", "r.blocked": False}
+    for target in regions:   # the step in which the input rises and the memory of slot 1 (b) is set
+        assert allowed(blocked, {"r.target": target, "r.blocked": True, "r.memory.1": True}) == wait
+    waiting = {"r.target": "a", "r.blocked": True, "r.memory.1": True}
+    for target in regions:   # the input falls while it still remembers: it must head out again
+        assert allowed(waiting, {"r.target": target, "r.blocked": False, "r.memory.1": True}) == (wait and target == "b")

@@ -81,6 +81,27 @@ def test_deadlock_resolution_resolves_more_than_none(packages, tmp_path):
     assert all(m["collisions"] == 0 for m, _ in with_resolution + without)
 
 
+def test_deadlock_events_break_down_the_time_to_resolution(packages):
+    """Each event: sensing (the dwell), redirect (detection to the strategy's new target), motion (to
+    entering the region); resolved events add up to resolution_seconds from onset."""
+    events = []
+    for seed in range(6):      # the seeds of the test above, until one has a resolved deadlock
+        events += simulate(packages["ring5"], seed=seed, duration=90.0, obstacles=1, kind="blocker").events
+        if any(e["resolved"] for e in events):
+            break
+    for e in events:
+        assert e["onset"] <= e["time"] and e["sensing_seconds"] == pytest.approx(e["time"] - e["onset"])
+        assert e["sensing_seconds"] >= 3.0 - 1e-6                     # the sensor's dwell
+        if e["answered"]:
+            assert e["redirect_seconds"] is not None and e["redirect_seconds"] >= 0
+        if e["resolved"]:
+            before = e["sensing_seconds"] + (e["redirect_seconds"] or 0.0)
+            assert e["resolution_seconds"] == pytest.approx(before + e["motion_seconds"], abs=0.11)
+        else:
+            assert e["resolution_seconds"] is None
+    assert any(e["resolved"] for e in events)
+
+
 def test_rmc_simulate_json_and_plot(packages, tmp_path, capsys):
     plot = tmp_path / "run.png"
     code = main(["simulate", str(packages["example1"]), "--duration", "5", "--seed", "3", "--json",
@@ -90,7 +111,7 @@ def test_rmc_simulate_json_and_plot(packages, tmp_path, capsys):
     metrics = json.loads(out)
     assert {"collisions", "min_clearance", "deadlocks", "deadlocks_resolved", "assumption_violations",
             "goals_reached", "steps", "planner_ms_median"} <= set(metrics)
-    assert metrics["steps"] == 50 and metrics["seed"] == 3
+    assert metrics["steps"] == 50 and metrics["seed"] == 3 and isinstance(metrics["events"], list)
     assert plot.stat().st_size > 10_000
 
 

@@ -60,14 +60,16 @@ def translate_back(valuation: Mapping[str, object], inverses: Sequence[Inverse])
 BASELINES = ("separation",)
 
 
-def default_pipeline(baseline: str | None = None, obstacles: int = 0) -> tuple[Pass, ...]:
-    """`encode-motion` then `add-deadlock-memory`; with `baseline="separation"`, `encode-motion` then
-    `separate` with `obstacles` modelled dynamic obstacles (Fig. 1a; lower without deadlock inputs)."""
+def default_pipeline(baseline: str | None = None, obstacles: int = 0, *,
+                     dead_end_wait: bool = False) -> tuple[Pass, ...]:
+    """`encode-motion` then `add-deadlock-memory` (with its dead-end variant of Eq. (2) when
+    `dead_end_wait`); with `baseline="separation"`, `encode-motion` then `separate` with `obstacles`
+    modelled dynamic obstacles (Fig. 1a; lower without deadlock inputs)."""
     from .add_deadlock_memory import AddDeadlockMemory
     from .encode_motion import EncodeMotion
 
     if baseline is None:
-        return (EncodeMotion(), AddDeadlockMemory())
+        return (EncodeMotion(), AddDeadlockMemory(dead_end_wait=dead_end_wait))
     assert baseline in BASELINES, baseline
     from .separate import Separate
 

@@ -9,6 +9,10 @@ stay^i_α = π^i_α ∧ ○π^i_α and ψ^i_αβ = stay^i_α ∧ π^i_act,β:
 - (2)  □(○π^i_α ∧ ○y^i_k ⇒ ¬○π^i_act,α ∧ ¬○π^i_act,β)       β the target of slot k in α: while the
        memory is set the robot may head neither for β nor stay (it reacts in the step that sets it);
        slots beyond |Adj(α)| are off in α: □(○π^i_α ⇒ ¬○y^i_k);
+       in a dead end (α's only neighbour is β) that leaves the robot no move at all, so the environment
+       must never block it there. With `dead_end_wait` the rule for that slot is instead
+       □(○π^i_α ∧ ○y^i_k ∧ ∧_x ¬○x ⇒ ¬○π^i_act,α) over the robot's deadlock inputs x: it may wait
+       while it is blocked and must head out again once no input is up;
 - (3)  □(θ^i ∧ ψ^i_αβ ⇒ ○y^i_k)   set on a rising edge;   □(y^i_k ⇒ (stay^i ⇔ ○y^i_k))   held while
        the robot stays in α, cleared when it leaves;
 - (4)  □(θ^ij ⇒ ∨_{t∈{i,j}} ∧_{α,β} (ψ^t_αβ ⇒ ○y^t_k))     at least one of the two robots remembers;
@@ -75,6 +79,9 @@ def remembers(m: Motion, robot: RobotMotion) -> Expr:
 
 @dataclass(frozen=True, slots=True)
 class AddDeadlockMemory:
+    """`dead_end_wait`: the variant of Eq. (2) in regions with a single exit (see the module text)."""
+
+    dead_end_wait: bool = False
     name: str = NAME
 
     def apply(self, spec: Spec) -> tuple[Spec, Inverse]:
@@ -89,6 +96,8 @@ class AddDeadlockMemory:
         def prov(note: str) -> Provenance:
             return Provenance(None, self.name, note)
 
+        inputs = {r.name: ([r.blocked] if r.blocked is not None else [])
+                  + [p.blocked for p in m.pairs if r.name in (p.first, p.second)] for r in robots}
         env_safety: list[Formula] = []
         env_liveness: list[Formula] = []
         sys_safety: list[Formula] = []
@@ -106,6 +115,15 @@ class AddDeadlockMemory:
                                                   prov(f"{y} is not used in {alpha}")))
                         continue
                     beta = slots[k]
+                    if self.dead_end_wait and beta != alpha and len(slots) == 2:
+                        # the variant: α's only exit is β; the robot may wait while it is blocked
+                        # and must head out again once none of its deadlock inputs is up
+                        sys_safety.append(Formula(
+                            Implies(conj([here, Next(Var(y))] + [Not(Next(Var(x))) for x in inputs[r.name]]),
+                                    Not(Next(Eq(r.target, alpha)))),
+                            prov(f"{r.name} blocked in {alpha}, a dead end, waits only while it is blocked "
+                                 "(Eq. 2, dead-end variant)")))
+                        continue
                     banned = (alpha,) if beta == alpha else (alpha, beta)
                     sys_safety.append(Formula(
                         Implies(And((here, Next(Var(y)))), conj(Not(Next(Eq(r.target, b))) for b in banned)),
@@ -128,8 +146,7 @@ class AddDeadlockMemory:
                 prov(f"one of {a.name}, {b.name} remembers their pairwise deadlock (Eq. 4)")))
 
         for r in robots:
-            edges = [rising(r.blocked)] if r.blocked is not None else []
-            edges += [rising(p.blocked) for p in m.pairs if r.name in (p.first, p.second)]
+            edges = [rising(x) for x in inputs[r.name]]
             for y in r.memory:
                 sys_safety.append(Formula(
                     Implies(conj([Not(Var(y))] + [Not(e) for e in edges]), Not(Next(Var(y)))),
