@@ -138,14 +138,14 @@ def _progress(args):
 
 def _revise(compiled, args):
     """Algorithm 1 on a compiled mission, with a spinner; the revision and the check fields."""
-    from .explain import sentence
+    from .explain import forbidden_fields, sentence
     from .revise import DEFAULT_MAX_ITERATIONS, RevisionInterrupted, revise
 
     status, progress = _progress(args)
     try:
         revision = revise(compiled.spec, robotics_init=args.robotics_init,
                           max_iterations=getattr(args, "max_iterations", None) or DEFAULT_MAX_ITERATIONS,
-                          progress=progress, describe=sentence)
+                          weaken=not getattr(args, "no_weaken", False), progress=progress, describe=sentence)
     except RevisionInterrupted as stop:
         if status is not None:
             status.stop()
@@ -161,7 +161,7 @@ def _revise(compiled, args):
     fields = {"realizable": revision.realizable, "realizable_before_revision": revision.realizable_before,
               "revisions": len(revision.assumptions), "iterations": revision.iterations,
               "seconds": round(result.seconds, 6), "bdd_nodes_peak": result.bdd_nodes_peak,
-              "revision_seconds": round(revision.seconds, 6)}
+              "revision_seconds": round(revision.seconds, 6), **forbidden_fields(revision)}
     if revision.problem is not None:
         fields["problem"] = revision.problem.render()
     return revision, fields
@@ -544,6 +544,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--no-revision", action="store_true",
                        help="decide realizability only, without mining deadlock assumptions")
     check.add_argument("--max-iterations", type=_positive, metavar="N", help=argparse.SUPPRESS)
+    check.add_argument("--no-weaken", action="store_true", help=WEAKEN_HELP)
     check.set_defaults(run=_cmd_check)
 
     comp = sub.add_parser("compile", help="compile a mission into a controller package",
@@ -571,6 +572,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_arguments(sim)
     sim.add_argument("--robotics-init", action="store_true", help=argparse.SUPPRESS)
     sim.add_argument("--max-iterations", type=_positive, metavar="N", help=argparse.SUPPRESS)
+    sim.add_argument("--no-weaken", action="store_true", help=argparse.SUPPRESS)
     sim.add_argument("--max-states", type=_positive, metavar="N", help=argparse.SUPPRESS)
     _mission_options(sim, obstacles=False)
     sim.set_defaults(run=_cmd_simulate)
@@ -660,12 +662,17 @@ def _positive(text: str) -> int:
     return value
 
 
+WEAKEN_HELP = ("keep the mined assumptions as pruning leaves them, without the search for weaker ones "
+               "(`again` for `never`, conditions on where the other robots are)")
+
+
 def _revision_options(p: argparse.ArgumentParser) -> None:
     """The options of the commands that revise a mission (`explain`, `compile`)."""
     p.add_argument("--robotics-init", action="store_true",
                    help="slugs's --sysInitRoboticsSemantics for every synthesis")
     p.add_argument("--max-iterations", type=_positive, metavar="N",
                    help="stop after N rounds of mining (default 20)")
+    p.add_argument("--no-weaken", action="store_true", help=WEAKEN_HELP)
 
 
 def _allow_option(p: argparse.ArgumentParser) -> None:

@@ -1,6 +1,7 @@
 """Mined assumptions in the user's words (Sect. 4.2: "Deadlock should not occur when robot 1 is in the
 Hall moving toward the Living Room"), the sentences they protect, and the colour of every transition of
-the map (Fig. 3a: green = deadlock allowed, yellow = allowed but not repeatedly, red = not allowed).
+the map (Fig. 3a: green = deadlock allowed, yellow = allowed but not repeatedly (or not while another
+robot is in some regions), red = not allowed).
 
 >>> from rmc.compiler.revise import Assumption, MotionState, NEVER
 >>> a = Assumption(NEVER, "nao1.blocked", (MotionState("nao1", "hall", "living_room"),), ("nao1",))
@@ -31,6 +32,25 @@ def _motion(s: MotionState) -> str:
     return f"{s.robot} is in {place(s.region)} moving toward {place(s.target)}"
 
 
+def _context(a: Assumption) -> str:
+    """", while nao2 is in the hall or the kitchen" for an assumption conditioned on other robots."""
+    if not a.context:
+        return ""
+    parts, unless = [], []
+    for robot, regions in a.context:
+        outside = [g for g in a.map_regions if g not in regions]
+        if len(outside) < len(regions):
+            unless.append(f"{robot} is in {_either(outside)}")
+        else:
+            parts.append(f"{robot} is in {_either(regions)}")
+    return (", while " + " and ".join(parts) if parts else "") + (", unless " + " or ".join(unless) if unless else "")
+
+
+def _either(regions) -> str:
+    names = [place(g) for g in regions]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
+
+
 def sentence(a: Assumption) -> str:
     """One English sentence for a mined assumption."""
     again = " again" if a.kind == AGAIN else ""
@@ -39,14 +59,14 @@ def sentence(a: Assumption) -> str:
         text = f"Deadlock should not occur{again} when {_motion(s)}"
         if s.remembers:
             text += f", once {s.robot} has been blocked in {place(s.region)}"
-        return text + "."
+        return text + _context(a) + "."
     first, second = a.concerns
     text = f"{first} and {second} should not block each other{again} when " + " and ".join(
         _motion(s) for s in a.robots)
     memories = [f"{s.robot} has been blocked in {place(s.region)}" for s in a.robots if s.remembers]
     if memories:
         text += ", once " + " and ".join(memories)
-    return text + "."
+    return text + _context(a) + "."
 
 
 def protected_sentences(a: Assumption, spec: Spec) -> list[str]:
@@ -64,18 +84,28 @@ def protected_sentences(a: Assumption, spec: Spec) -> list[str]:
 
 def transition_colours(revision: Revision, spec: Spec) -> dict[tuple[str, str, str], str]:
     """Every (robot, region, target) with target ∈ Adj(region): red when the environment may never
-    block it, yellow when it may block it only before the robot remembers a deadlock there, else green.
-    Pairwise assumptions colour the transitions of both robots."""
+    block it, yellow when it may block it in part (only before the robot remembers a deadlock there,
+    or only while another robot is elsewhere), else green. Pairwise assumptions colour the transitions
+    of both robots."""
     m = spec.motion
     colours = {(r.name, alpha, beta): GREEN for r in m.robots for alpha in m.regions for beta in m.slots(alpha)}
     rank = {GREEN: 0, YELLOW: 1, RED: 2}
     for a in revision.assumptions:
         for s in a.robots:
-            colour = RED if a.kind == NEVER else YELLOW
+            colour = RED if a.kind == NEVER and not a.context else YELLOW
             key = (s.robot, s.region, s.target)
             if rank[colour] > rank[colours[key]]:
                 colours[key] = colour
     return colours
+
+
+def forbidden_fields(revision: Revision) -> dict:
+    """`forbidden_fraction` (`revise.Forbidden.fraction`, None when unrealizable), and the
+    (robot, transition) pairs it is taken over (`forbidden_pairs`: in all, and forbidden somewhere)."""
+    f = revision.forbidden
+    if f is None:
+        return {"forbidden_fraction": None}
+    return {"forbidden_fraction": round(f.fraction, 4), "forbidden_pairs": {"pairs": f.pairs, "touched": f.touched}}
 
 
 def revision_summary(revision: Revision, spec: Spec) -> dict:
@@ -96,6 +126,7 @@ def revision_summary(revision: Revision, spec: Spec) -> dict:
             "target": first.target,
             "robots": [{"robot": s.robot, "region": s.region, "target": s.target, "remembers": s.remembers}
                        for s in a.robots],
+            "context": [{"robot": robot, "regions": list(regions)} for robot, regions in a.context],
             "protects": protected_sentences(a, spec),
             "ltl": f"[]({format_expr(a.expr(spec))})",
         })
@@ -107,6 +138,7 @@ def revision_summary(revision: Revision, spec: Spec) -> dict:
         "pruned": len(revision.pruned),
         "rejected": len(revision.rejected),
         "revision_seconds": round(revision.seconds, 3),
+        **forbidden_fields(revision),
     }
     if revision.problem is not None:
         out["problem"] = {"code": revision.problem.code, "message": revision.problem.message}

@@ -1,6 +1,6 @@
 """The map with the revisions on it, as Fig. 3a of the paper: one marker per (robot, region, target)
-transition, green where deadlock is allowed, yellow where it is allowed but not repeatedly, red where it
-is not allowed. The marker of α → β sits inside α on the way to β (waiting in α: at α's centre), with
+transition, green where deadlock is allowed, yellow where it is allowed in part (not repeatedly, or not
+while another robot is in some regions), red where it is not allowed. The marker of α → β sits inside α on the way to β (waiting in α: at α's centre), with
 the robot's number beside it. matplotlib is imported here only (Agg backend, no display needed); 3D
 maps are drawn as their regions' bounding boxes in a 3D view.
 """
@@ -16,7 +16,7 @@ from .explain import GREEN, RED, YELLOW, transition_colours
 
 FORMATS = (".png", ".svg")
 COLOUR_VALUES = {GREEN: "#2ca02c", YELLOW: "#e6b400", RED: "#d62728"}
-LEGEND = {GREEN: "deadlock allowed", YELLOW: "allowed, not repeatedly", RED: "not allowed"}
+LEGEND = {GREEN: "deadlock allowed", YELLOW: "allowed in part", RED: "not allowed"}
 
 
 def _toward(shape, start: np.ndarray, goal: np.ndarray) -> np.ndarray:

@@ -59,8 +59,19 @@ def render_check(console: Console, s: dict) -> None:
                       f"(run `rmc explain {s['file']}` for the table and the map):")
         for text in sentences:
             console.print(f"  - {text}")
+        _forbidden(console, s)
     if s.get("problem"):
         console.print(s["problem"])
+
+
+def _forbidden(console: Console, s: dict) -> None:
+    """The measure of how much the mined assumptions forbid (`revise.Forbidden`)."""
+    if s.get("forbidden_fraction") is None or not s.get("forbidden_pairs", {}).get("pairs"):
+        return
+    pairs = s["forbidden_pairs"]
+    console.print(f"deadlock is forbidden on {100 * s['forbidden_fraction']:.0f}% of the robots' transitions in "
+                  f"the winning plays (on average over {pairs['pairs']} (robot, transition) pairs; "
+                  f"{pairs['touched']} of them forbidden at least in part)")
 
 
 def _verdict(s: dict) -> str:
@@ -73,7 +84,7 @@ def _verdict(s: dict) -> str:
             f"after {_count(s['iterations'], 'iteration')}")
 
 
-COLOURS = {"never": ("red", "not allowed"), "again": ("yellow", "not repeatedly")}
+COLOURS = {"never": ("red", "not allowed"), "again": ("yellow", "not repeatedly"), "in part": ("yellow", "not allowed, in part")}
 
 
 def render_explain(console: Console, s: dict) -> None:
@@ -87,9 +98,10 @@ def render_explain(console: Console, s: dict) -> None:
     table = Table("#", "deadlock", "the environment must promise", "protects", title="Mined assumptions",
                   title_justify="left")
     for i, r in enumerate(s["revisions"], 1):
-        colour, what = COLOURS[r["kind"]]
+        colour, what = COLOURS["in part" if r.get("context") else r["kind"]]
         table.add_row(str(i), f"[{colour}]{what}[/]", r["text"], "\n".join(r["protects"]))
     console.print(table)
+    _forbidden(console, s)
     if s.get("figure"):
         console.print(f"map with the transitions coloured: {s['figure']}")
 

@@ -42,7 +42,7 @@ from typing import Callable
 
 from .diagnostics import Diagnostic, Label
 from .encoding import decode
-from .ir import Eq, Expr, Formula, Implies, Next, Not, Provenance, Spec, Var, conj, disj
+from .ir import And, Eq, Expr, Formula, Implies, Next, Not, Provenance, Spec, Var, conj, disj
 
 NEVER = "never"
 AGAIN = "again"
@@ -70,6 +70,9 @@ class Assumption:
     concerns: tuple[str, ...] = field(default=(), compare=False)   # the robot(s) of `blocked`
     goals: tuple[int, ...] = field(default=(), compare=False)   # sys goals it protects (indices)
     iteration: int = field(default=0, compare=False)
+    # (robot, regions): the assumption holds only while each such other robot is in one of its regions
+    context: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    map_regions: tuple[str, ...] = field(default=(), compare=False)   # every region (for the sentence)
 
     def expr(self, spec: Spec) -> Expr:
         """The LTL body of the assumption (an env safety formula)."""
@@ -79,6 +82,8 @@ class Assumption:
             parts += [Eq(r.region, s.region), Eq(r.target, s.target), Next(Eq(r.region, s.region))]
             if s.remembers:
                 parts.append(disj(Var(y) for y in r.memory))
+        for name, regions in self.context:
+            parts.append(disj(Eq(spec.motion.robot(name).region, g) for g in regions))
         return Implies(conj(parts), Not(Next(Var(self.blocked))))
 
     def formula(self, spec: Spec, text: str = "") -> Formula:
@@ -99,6 +104,7 @@ class Revision:
     synthesis: object                # the last `Synthesis`, of `spec`
     problem: Diagnostic | None
     seconds: float
+    forbidden: Forbidden | None = None   # how much the assumptions forbid (None when unrealizable)
 
     @property
     def mined(self) -> tuple[Formula, ...]:
@@ -176,6 +182,8 @@ class _Game:
         self.parts: dict[Assumption, object] = {}
         self.watches = _watches(spec)
         self.lost: int | None = None
+        self._calm = None
+        self._calm_solved = False
 
     def part(self, a: Assumption):
         from .encoding import encode_expr
@@ -222,12 +230,28 @@ class _Game:
         still = bdd.quantify(rho & added, game.xp)
         return (can & ~still) == bdd.false and game.env_init != bdd.false
 
+    def calm_plays(self):
+        """The states of the plays when nothing blocks the robots (every deadlock input held false,
+        the system keeping to its winning region then); None when the mission is unrealizable so."""
+        from .encoding import encode_expr
+        from .synth.gr1 import solve
+
+        if not self._calm_solved:
+            self._calm_solved = True
+            held = [self.game.translate(encode_expr(Not(Next(Var(x))), self.spec))
+                    for x in self.spec.motion.deadlock_inputs]
+            g = self.game.with_env_safety(held)
+            solution = solve(g, robotics_init=self.robotics_init, stop_early=False)
+            self._calm = _winning_plays(g, solution.Z) if solution.realizable else None
+        return self._calm
+
     def peak_nodes(self) -> int:
         return self.game.peak_nodes()
 
 
-def _prune(game: _Game, kept: list[Assumption], solution) -> tuple[list[Assumption], list[Assumption]]:
-    """The assumptions left after dropping every one the others make unnecessary, and those dropped.
+def _prune(game: _Game, kept: list[Assumption], solution) -> tuple[list[Assumption], list[Assumption], object]:
+    """The assumptions left after dropping every one the others make unnecessary, those dropped, and
+    the complete solution with the ones left.
 
     `never` ones are tried first (dropping them keeps the weaker `again` ones where both would do),
     each kind newest first. First, and after every drop, the assumptions that forbid nothing the
@@ -269,7 +293,81 @@ def _prune(game: _Game, kept: list[Assumption], solution) -> tuple[list[Assumpti
     sweep()
     for kind in (NEVER, AGAIN):
         drop([a for a in order if a.kind == kind])
-    return current, dropped
+    if not solution.complete:
+        solution = game.solve(current, complete=True, warm=solution)
+    return current, dropped, solution
+
+
+def _weaker(a: Assumption, spec: Spec):
+    """Weaker forms of a `never` assumption, weakest first, each implied by `a`: the `again` forms
+    (every robot of `a` remembering, then each one alone)."""
+    if a.kind != NEVER:
+        return
+    robots = a.robots
+    choices = [tuple(range(len(robots)))] + ([(k,) for k in range(len(robots))] if len(robots) > 1 else [])
+    for chosen in choices:
+        yield replace(a, kind=AGAIN, robots=tuple(replace(s, remembers=s.remembers or k in chosen)
+                                                  for k, s in enumerate(robots)))
+
+
+def _weaken(game: _Game, kept: list[Assumption], solution) -> tuple[list[Assumption], object, int]:
+    """Each kept `never` assumption replaced by a weaker one while the spec stays realizable: first its
+    `again` form where one suffices (`_weaker`), then conditioned on where each robot it does not
+    name is, with as few of that robot's regions as a deletion search keeps (a region dropped costs no
+    solve when the plays of the winning region never meet it). Returns the assumptions, the complete
+    solution with them, and how many were weakened.
+
+    A weaker assumption lets the environment do more, so, as for pruning, each trial is warmed by the
+    last realizable solution. Every kept assumption stays needed: dropping one was unrealizable with
+    the stronger set, so it is with the weaker one; and the weakened one is needed, since dropping it
+    leaves the set that was already unrealizable."""
+    spec = game.spec
+    current = list(kept)
+    weakened = 0
+    plays = None     # of the winning region of `current`; the same after a replacement that is free
+
+    def attempt(old: Assumption, new: Assumption) -> bool:
+        nonlocal current, solution, plays
+        trial = [new if b == old else b for b in current]
+        if plays is None:
+            plays = _winning_plays(game.with_assumptions(current), solution.Z)
+        if not _free(game, current, old, new, plays):
+            result = game.solve(trial, complete=False, warm=solution)
+            if not result.realizable:
+                return False
+            solution, plays = result, None
+        current = trial
+        return True
+
+    for a in [b for b in reversed(kept) if b.kind == NEVER]:
+        best = a
+        for w in _weaker(a, spec):
+            if attempt(best, w):
+                best = w
+                break
+        for other in (r.name for r in spec.motion.robots if r.name not in best.concerns):
+            regions = list(spec.motion.regions)
+            for g in list(regions):
+                rest = tuple(x for x in regions if x != g)
+                if not rest:
+                    break
+                w = replace(best, context=tuple(c for c in best.context if c[0] != other) + ((other, rest),),
+                            map_regions=spec.motion.regions)
+                if attempt(best, w):
+                    best, regions = w, list(rest)
+        weakened += best != a
+    if not solution.complete:
+        solution = game.solve(current, complete=True, warm=solution)
+    return current, solution, weakened
+
+
+def _free(game: _Game, current: list[Assumption], old: Assumption, new: Assumption, plays) -> bool:
+    """Whether replacing `old` by the weaker `new` allows no environment move, from the states of
+    `plays` (the winning plays of `current`), that the set `current` forbade: the plays, and the
+    strategy that won them, stay what they were."""
+    g = game.with_assumptions([b for b in current if b != old])
+    extra = plays & g.env_trans_all() & game.part(new) & ~game.part(old)
+    return extra == g.bdd.false
 
 
 def _unused(game: _Game, current: list[Assumption], candidates: list[Assumption], Z) -> list[Assumption]:
@@ -280,16 +378,7 @@ def _unused(game: _Game, current: list[Assumption], candidates: list[Assumption]
     strategy that won still wins."""
     g = game.with_assumptions(current)
     bdd = g.bdd
-    rho_e = g.env_trans_all()
-    Zp = g.prime(Z)
-    moves = g.sys_trans_all() & Zp
-    reached = frontier = g.env_init & g.sys_init & Z
-    here = set(g.x) | set(g.y)
-    while frontier != bdd.false:
-        image = g.unprime(bdd.quantify(frontier & rho_e & moves, here))
-        frontier = image & ~reached
-        reached |= frontier
-    base = reached & game.game.env_trans_all()
+    base = _winning_plays(g, Z) & game.game.env_trans_all()
     others = _Conjunction(bdd, [game.part(b) for b in current])
     position = {b: k for k, b in enumerate(current)}
     chosen: list[Assumption] = []
@@ -302,6 +391,70 @@ def _unused(game: _Game, current: list[Assumption], candidates: list[Assumption]
             forbidden = trial
             others.remove(position[a])
     return chosen
+
+
+def _winning_plays(g, Z):
+    """The states of the plays from the initial states in which the system keeps to `Z` (each legal
+    input answered by any move into `Z`): every state a winning strategy that never leaves `Z` can
+    reach, and more."""
+    bdd = g.bdd
+    rho_e = g.env_trans_all()
+    moves = g.sys_trans_all() & g.prime(Z)
+    reached = frontier = g.env_init & g.sys_init & Z
+    here = set(g.x) | set(g.y)
+    while frontier != bdd.false:
+        image = g.unprime(bdd.quantify(frontier & rho_e & moves, here))
+        frontier = image & ~reached
+        reached |= frontier
+    return reached
+
+
+@dataclass(frozen=True)
+class Forbidden:
+    """How much a set of mined assumptions forbids. Reference: the plays of the mission when nothing
+    blocks the robots (every deadlock input held false, the system keeping to its winning region).
+    Over the (deadlock input, robot, transition) triples of those plays on which the input could rise
+    (a robot of the input in α heading for β ≠ α and staying in α), `fraction` is the mean share of
+    the triple's states in which the assumptions forbid the rise; `pairs` counts the triples,
+    `touched` those forbidden in some state. The reference does not depend
+    on the assumptions, so a weaker set never scores higher; `again` assumptions forbid only a second
+    deadlock and count for nothing here."""
+
+    fraction: float
+    pairs: int
+    touched: int
+
+
+def forbidden(game: _Game, kept: list[Assumption]) -> Forbidden | None:
+    """`Forbidden` of `kept`; None when the mission is unrealizable even when nothing blocks."""
+    from .encoding import encode_expr
+    from .passes.add_deadlock_memory import rising, stay
+
+    plays = game.calm_plays()
+    if plays is None:
+        return None
+    spec, base = game.spec, game.game
+    g = game.with_assumptions(kept)
+    bdd = g.bdd
+    width = len(g.x) + len(g.y)
+    rho_base, rho_kept = base.env_trans_all(), g.env_trans_all()
+    m = spec.motion
+    shares: list[float] = []
+    watched = [(r.blocked, r) for r in m.robots if r.blocked]
+    watched += [(p.blocked, m.robot(name)) for p in m.pairs for name in (p.first, p.second)]
+    for x, r in watched:
+        rise = base.translate(encode_expr(And((stay(m, r), rising(x))), spec))
+        can = bdd.quantify(rho_base & rise, g.xp)
+        still = bdd.quantify(rho_kept & rise, g.xp)
+        for alpha in m.regions:
+            for beta in m.slots(alpha)[1:]:
+                here = plays & can & base.translate(encode_expr(And((Eq(r.region, alpha), Eq(r.target, beta))), spec))
+                if here == bdd.false:
+                    continue
+                shares.append(bdd.count(here & ~still, nvars=width) / bdd.count(here, nvars=width))
+    if not shares:
+        return Forbidden(0.0, 0, 0)
+    return Forbidden(sum(shares) / len(shares), len(shares), sum(x > 0 for x in shares))
 
 
 class _Conjunction:
@@ -340,7 +493,7 @@ def _with_assumptions(spec: Spec, assumptions, texts: Callable[[Assumption], str
 
 
 def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEFAULT_MAX_ITERATIONS,
-           prune: bool = True, progress: Progress | None = None,
+           prune: bool = True, weaken: bool = True, progress: Progress | None = None,
            describe: Callable[[Assumption], str] | None = None) -> Revision:
     """Run Algorithm 1 on `spec` (after the pass pipeline). `describe` gives each kept assumption the
     note of its provenance (the English sentence); `progress` receives one line per step."""
@@ -395,9 +548,14 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
 
         pruned: list[Assumption] = []
         if solution.realizable and prune and kept:
-            kept, pruned = _prune(game, kept, solution)
+            kept, pruned, solution = _prune(game, kept, solution)
             if pruned:
                 say(f"pruned {len(pruned)} assumption(s) the others make unnecessary")
+        if solution.realizable and weaken and kept:
+            kept, solution, weakened = _weaken(game, kept, solution)
+            if weakened:
+                say(f"weakened {weakened} assumption(s)")
+        measure = forbidden(game, kept) if solution.realizable else None
     except KeyboardInterrupt:
         raise RevisionInterrupted(iterations, tuple(kept)) from None
     if kept:
@@ -409,7 +567,7 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
     result = synthesize(final, robotics_init=robotics_init)
     assert result.realizable == solution.realizable or problem is not None, "one game, one answer"
     return Revision(final, realizable_before, result.realizable, iterations, tuple(kept), tuple(rejected),
-                    tuple(pruned), result, problem, time.perf_counter() - t0)
+                    tuple(pruned), result, problem, time.perf_counter() - t0, measure)
 
 
 # ------------------------------------------------------------------------------------ diagnosis

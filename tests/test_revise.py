@@ -5,6 +5,7 @@ Every revised spec's strategy is extracted and passed through the independent ch
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from functools import lru_cache
 
 import pytest
@@ -90,6 +91,49 @@ def test_corridor_without_dynamic_obstacles_needs_nothing():
     assert compiled.spec.motion.deadlock_inputs == ()
     assert r.realizable_before and r.realizable and r.assumptions == () and r.iterations == 0
     assert all(not robot.memory for robot in compiled.spec.motion.robots)
+
+
+@lru_cache(maxsize=None)
+def ring5_both_ways():
+    compiled = compile_spec(EXAMPLES / "ring5" / "ring5.rml")
+    return compiled.spec, revise(compiled.spec, weaken=False), revise(compiled.spec)
+
+
+def test_weakening_replaces_assumptions_by_weaker_ones_that_are_all_needed():
+    """ring5: each assumption after the search is implied by the one it replaced (z3), some are
+    strictly weaker (conditioned on the other robot's region), the spec stays realizable with a checked
+    strategy, every assumption is still needed, and the measure of what they forbid went down."""
+    spec, strong, weak = ring5_both_ways()
+    assert strong.realizable and weak.realizable and len(weak.assumptions) == len(strong.assumptions)
+    changed = 0
+    for a, w in zip(strong.assumptions, weak.assumptions):
+        assert implies(spec, a.expr(spec), w.expr(spec)), (sentence(a), sentence(w))
+        if a != w:
+            changed += 1
+            assert not implies(spec, w.expr(spec), a.expr(spec)), sentence(w)
+            assert w.context and ("while" in sentence(w) or "unless" in sentence(w)), sentence(w)
+    assert changed > 0
+    for a in weak.assumptions:
+        rest = [b.formula(spec) for b in weak.assumptions if b != a]
+        assert not synthesize(spec.with_added(env_safety=rest)).realizable, sentence(a)
+    assert strategy_is_checked(weak.spec) > 0
+    assert 0 < weak.forbidden.fraction < strong.forbidden.fraction
+    assert weak.forbidden.pairs == strong.forbidden.pairs     # the reference does not depend on them
+
+
+def test_forbidden_fraction_counts_never_assumptions_in_full_and_again_ones_not_at_all():
+    """The corridor's four `never` assumptions forbid every first deadlock on the four transitions
+    they name, the only ones the robot takes; `again` forms of them forbid no first deadlock."""
+    compiled, r = revised(str(CORRIDOR / "corridor.rml"))
+    f = r.forbidden
+    assert all(a.kind == NEVER and not a.context for a in r.assumptions)
+    assert f.touched == f.pairs == len(r.assumptions) and f.fraction == 1.0
+    spec = compiled.spec
+    again = [replace(a, kind=AGAIN, robots=tuple(replace(s, remembers=True) for s in a.robots))
+             for a in r.assumptions]
+    from rmc.compiler.revise import _Game, forbidden
+
+    assert forbidden(_Game(spec, False), again).fraction == 0.0
 
 
 def test_mined_assumptions_keep_the_environment_moving():
