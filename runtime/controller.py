@@ -370,6 +370,7 @@ class Controller:
         self._broken: set[str] = set()
         self.events: list[DeadlockEvent] = []
         self._open: dict[tuple[str, ...], DeadlockEvent] = {}   # the last event of each robot set
+        self._held: tuple[Detection, float] | None = None       # the raised input and until when it stays up
         self.violations: list[Violation] = []
         self.time: float | None = None               # of the last observation taken
         self.outside: set[str] = set()               # robots now outside every region
@@ -427,6 +428,8 @@ class Controller:
             values[x] = False
         if detection is not None and detection.input is not None:
             values[detection.input] = True
+        elif self._held is not None:
+            values[self._held[0].input] = True
         return values
 
     def _excursions(self, obs: Observation, seen: Mapping[str, str | None]) -> tuple[Violation, ...]:
@@ -513,6 +516,8 @@ class Controller:
         moved = {r for r in self.robots if r in self.regions and regions[r] != self.regions[r]}
         if moved:       # a deadlock of a robot that changed region is over
             self._open = {k: e for k, e in self._open.items() if not moved & set(k)}
+        if self._held is not None and (moved & set(self._held[0].robots) or obs.time >= self._held[1] - 1e-9):
+            self._held = None
         out = self.outputs()
         detection = None
         if self.outside:
@@ -528,6 +533,11 @@ class Controller:
             positions = {r: obs.robots[r].position for r in self.robots}
             moving = {r.name: out[r.target] != regions[r.name] for r in pkg.robots}
             detection = self.sensor.update(obs.time, positions, speeds, moving)
+            if detection is not None and detection.input is not None and self._held is not None:
+                if detection.input == self._held[0].input:
+                    detection = None     # the held input is still up: the same deadlock, being answered
+                else:
+                    self._held = None    # one deadlock input at a time: a new one replaces the held one
         inputs = self._inputs(obs, regions, detection)
         stepped = False
         violations: tuple[Violation, ...] = ()
@@ -543,6 +553,11 @@ class Controller:
         elif inputs != self.inputs or obs.time - self._last_step >= self.stutter_period - 1e-9:
             now = a.valuation(self.state)
             nxt = a.successor(self.state, inputs)
+            if nxt is None and detection is None and self._held is not None:
+                # the strategy has no answer with the held input up: let it fall
+                inputs[self._held[0].input] = False
+                self._held = None
+                nxt = a.successor(self.state, inputs)
             if nxt is None and detection is not None and detection.input is not None:
                 # the strategy cannot answer this deadlock (a red transition): go on without it
                 event = self._event(obs.time, detection, regions, out, answered=False)
@@ -562,6 +577,10 @@ class Controller:
         if detection is not None:
             event = self._event(obs.time, detection, regions, out,
                                 answered=detection.input is not None and stepped)
+            if event.answered and detection.input is not None:
+                # the input stays up a while: a robot allowed to wait for the deadlock to pass (the
+                # dead-end variant) waits that long instead of one step
+                self._held = (detection, obs.time + self.sensor.settings.hold)
         if stepped:
             self._last_step = obs.time
             self.inputs = inputs

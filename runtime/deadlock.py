@@ -26,6 +26,7 @@ class SensingSettings:
     speed_fraction: float = 0.1   # stuck below this fraction of the robot's top speed
     dwell: float = 3.0            # ... for this long (s)
     distance: float = 1.0         # two stuck robots closer than this (surface to surface, m) block each other
+    hold: float = 5.0             # s a raised input stays up (unless a robot of it changes region first)
 
 
 @dataclass(frozen=True)
