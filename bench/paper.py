@@ -80,7 +80,7 @@ def _run(job: tuple[str, int, dict]) -> dict:
 
     package, seed, options = job
     r = simulate(package, seed=seed, **options)
-    return {"metrics": r.metrics, "events": r.events, "contacts": r.contacts}
+    return {"metrics": r.metrics, "events": r.events, "contacts": r.contacts, "robots": len(r.robots)}
 
 
 def simulate_all(jobs: list[tuple[str, int, dict]], workers: int) -> list[dict]:
@@ -115,6 +115,7 @@ def totals(runs: list[dict]) -> dict:
         "without_input": sum(1 for e in events if e["input"] is None),
         "violations": sum(x["assumption_violations"] for x in m),
         "goals": sum(x["goals_reached"] for x in m),
+        "robot_hours": sum(x["duration"] * r["robots"] for x, r in zip(m, runs)) / 3600.0,
         "planner_ms_median": sorted(x["planner_ms_median"] for x in m)[len(m) // 2] if m else None,
     }
 
@@ -141,12 +142,16 @@ def _row(name: str, t: dict) -> str:
     clearance = "-" if t["min_clearance"] is None else f"{t['min_clearance']:.3f}"
     return (f"| {name} | {t['runs']} | {t['collisions']} | {t['static_collisions']} | {clearance} | {t['deadlocks']} | "
             f"{t['resolved']} | {t['answered']} | {t['unanswered_with_input']} | {t['without_input']} | "
-            f"{t['violations']} | {t['goals']} |")
+            f"{t['violations']} | {t['goals']} | {t['goals'] / t['robot_hours']:.1f} |")
 
 
 HEADER = ("| variant | runs | collisions | static collisions | min clearance (m) | deadlocks | resolved | "
-          "answered | unanswered (red) | no input | assumption violations | goals reached |\n"
-          "|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "answered | unanswered (red) | no input | assumption violations | goals reached | goals per robot-hour |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+
+
+def _ratio(a: int, b: int) -> str:
+    return f"{a / b:.1f}×" if b else f"{a} (none without)"
 
 
 def first_seed(runs: list[dict], seeds: list[int], test) -> int:
@@ -183,7 +188,8 @@ def main(argv=None) -> int:
 
     # ---- Sect. 7.1: garbage collection, 2 dynamic obstacles
     gc = variant("garbage_collection", build, map_extra=HOUSE_WALLS)
-    gc_variants = {"no resolution": ["--no-deadlock-resolution"], "integrated": []}
+    gc_variants = {"no resolution": ["--no-deadlock-resolution"], "integrated": [],
+                   "integrated, dead-end wait": ["--dead-end-wait"]}
     gc_options = {"duration": 300.0 * scale, "obstacles": 2, "kind": "cooperative"}
     gc_compiled, gc_pkgs, gc_runs = experiment(gc, gc_variants, gc_options, seeds, build, args.jobs)
     subprocess.run([sys.executable, "-m", "rmc", "explain", str(gc), "--figure", str(figures / "fig3a.png")],
@@ -201,9 +207,10 @@ def main(argv=None) -> int:
     # ---- Sect. 7.3: quadrotors, one dynamic obstacle that blocks the opening
     qd = EXAMPLES / "quadrotors" / "quadrotors.rml"
     qd_options = {"duration": 90.0 * scale, "obstacles": 1, "kind": "blocker"}
-    qd_compiled, qd_pkgs, qd_runs = experiment(qd, gc_variants, qd_options, seeds, build, args.jobs)
+    qd_variants = {"no resolution": ["--no-deadlock-resolution"], "integrated": []}   # no dead end there
+    qd_compiled, qd_pkgs, qd_runs = experiment(qd, qd_variants, qd_options, seeds, build, args.jobs)
     q_seed = first_seed(qd_runs["integrated"], seeds, lambda r: any(e["resolved"] for e in r["events"]))
-    figure([(qd_pkgs[n], q_seed, qd_options, f"{n}, seed {q_seed}") for n in gc_variants], figures / "fig4.png",
+    figure([(qd_pkgs[n], q_seed, qd_options, f"{n}, seed {q_seed}") for n in qd_variants], figures / "fig4.png",
            three_d=True)
 
     # ---- the report
@@ -257,27 +264,35 @@ def main(argv=None) -> int:
       f"{gc_options['duration']:g} s per run; the same seeds without deadlock resolution. The map is "
       "`examples/garbage_collection/house.rmap` with walls that leave a 1 m door in every shared "
       "boundary (the house of Fig. 3a has doors; `HOUSE_WALLS` in `bench/paper.py`).\n")
-    w("| | rmc | paper |\n|---|---|---|")
-    w(f"| synthesis (compile, revise, recovering strategy, checked) | {gi['process_seconds']} s | 84 s |")
-    w(f"| automaton states | {gi['strategy_states']:,} | 5,836 |")
-    w(f"| memory propositions | {gi['memory_propositions']} | 4 |")
-    w(f"| mined assumptions | {len(gi['revisions'])} | (Fig. 3a) |")
+    gw = gc_compiled["integrated, dead-end wait"]
+    w("| | rmc | rmc, dead-end wait | paper |\n|---|---|---|---|")
+    w(f"| synthesis (compile, revise, recovering strategy, checked) | {gi['process_seconds']} s | "
+      f"{gw['process_seconds']} s | 84 s |")
+    w(f"| automaton states | {gi['strategy_states']:,} | {gw['strategy_states']:,} | 5,836 |")
+    w(f"| memory propositions | {gi['memory_propositions']} | {gw['memory_propositions']} | 4 |")
+    w(f"| mined assumptions | {len(gi['revisions'])} | {len(gw['revisions'])} | (Fig. 3a) |")
+    w(f"| forbidden fraction (`docs/deadlock.md`) | {gi['forbidden_fraction']} | {gw['forbidden_fraction']} | - |")
     w("")
     w(HEADER)
     for name in gc_variants:
         w(_row(name, totals(gc_runs[name])))
-    t = totals(gc_runs["integrated"])
+    t, tw, t0 = (totals(gc_runs[n]) for n in ("integrated", "integrated, dead-end wait", "no resolution"))
     w(f"\nPaper: 0 collisions, 47 of 51 deadlocks resolved, the rest on red transitions. rmc: {t['collisions']} "
       f"collisions, {t['resolved']} of {t['deadlocks']} resolved, {t['unanswered_with_input']} on red "
-      "transitions.\n")
+      f"transitions, {_ratio(t['goals'], t0['goals'])} the goals of the run without resolution; with the "
+      f"dead-end wait {tw['resolved']} of {tw['deadlocks']} resolved, {tw['unanswered_with_input']} on red "
+      f"transitions, {_ratio(tw['goals'], t0['goals'])} the goals.\n")
     w("Per seed (integrated):\n")
     w("| seed | collisions | min clearance | deadlocks | resolved | answered | goals |\n|---|---|---|---|---|---|---|")
     for seed, r in zip(seeds, gc_runs["integrated"]):
         m = r["metrics"]
         w(f"| {seed} | {m['collisions']} | {m['min_clearance']} | {m['deadlocks']} | {m['deadlocks_resolved']} | "
           f"{m['deadlocks_answered']} | {m['goals_reached']} |")
-    w("\nMined assumptions (Fig. 3a: red not allowed, yellow not repeatedly, green allowed):\n")
+    w("\nMined assumptions (Fig. 3a: red not allowed, yellow allowed in part, green allowed):\n")
     for text in gi["revisions"]:
+        w(f"- {text['text']}")
+    w("\nWith the dead-end wait:\n")
+    for text in gw["revisions"]:
         w(f"- {text['text']}")
     w("\n![Fig. 3a](figures/fig3a.png)\n")
     w(f"![garbage run](figures/garbage_run.png)\n\nSeed {resolved_seed}, integrated.\n")
@@ -297,7 +312,7 @@ def main(argv=None) -> int:
     w(f"Two quadrotors and one dynamic obstacle (a blocker that stands in the vertical opening), "
       f"{qd_options['duration']:g} s per run.\n")
     w(HEADER)
-    for name in gc_variants:
+    for name in qd_variants:
         w(_row(name, totals(qd_runs[name])))
     w("")
     w("| variant | strategy states | memory propositions | mined assumptions | compile s |\n|---|---|---|---|---|")
@@ -308,10 +323,9 @@ def main(argv=None) -> int:
     qt = totals(qd_runs["integrated"])
     w(f"With resolution {qt['resolved']} of {qt['deadlocks']} deadlocks were resolved, {qt['answered']} answered by "
       f"the strategy and {qt['unanswered_with_input']} on red transitions. Which transitions are red is the "
-      "revision's choice: in rmc's revision of this mission the transitions toward the opening are red for "
-      "the quadrotor that the strategy sends through it, so a blocker standing in the opening meets it on a "
-      "red transition, and the paper's run (the blocked robot takes the stairs instead) happens only where "
-      "the deadlock is allowed. The mined assumptions:\n")
+      "revision's choice: a blocker standing in the opening meets a quadrotor on a red transition where the "
+      "mined assumptions forbid that deadlock, and the paper's run (the blocked robot takes the stairs "
+      "instead) happens only where it is allowed. The mined assumptions:\n")
     for text in qd_compiled["integrated"]["revisions"]:
         w(f"- {text['text']}")
     w("")
