@@ -10,7 +10,7 @@ time"); others wait for the next update.
 
 >>> s = DeadlockSensor({"a": 1.0}, {"a": 0.2}, singles={"a": "a.blocked"}, pairs={})
 >>> [s.update(t, {"a": (0.0, 0.0)}, {"a": 0.0}, {"a": True}) for t in (0.0, 1.0, 2.0, 3.0)]
-[None, None, None, Detection(robots=('a',), input='a.blocked')]
+[None, None, None, Detection(robots=('a',), input='a.blocked', onset=0.0)]
 """
 
 from __future__ import annotations
