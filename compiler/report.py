@@ -69,9 +69,10 @@ def _forbidden(console: Console, s: dict) -> None:
     if s.get("forbidden_fraction") is None or not s.get("forbidden_pairs", {}).get("pairs"):
         return
     pairs = s["forbidden_pairs"]
-    console.print(f"deadlock is forbidden on {100 * s['forbidden_fraction']:.0f}% of the robots' transitions in "
-                  f"the winning plays (on average over {pairs['pairs']} (robot, transition) pairs; "
-                  f"{pairs['touched']} of them forbidden at least in part)")
+    console.print(f"forbidden fraction {s['forbidden_fraction']:.2f}: a first deadlock is forbidden on "
+                  f"{100 * s['forbidden_fraction']:.0f}% of the robots' transitions as they run when nothing "
+                  f"blocks them (mean over {pairs['pairs']} (deadlock input, robot, transition) cases, "
+                  f"{pairs['touched']} of them forbidden at least in part; docs/deadlock.md)")
 
 
 def _verdict(s: dict) -> str:

@@ -204,6 +204,7 @@ def test_explain_table(capsys):
     code, out, err = run(capsys, "explain", CORRIDOR / "corridor.rml")
     assert code == 0, err
     assert "Mined assumptions" in out and "Deadlock should not occur" in out and "not allowed" in out
+    assert "forbidden fraction 1.00" in out
 
 
 def test_check_reports_revision_fields(capsys):
@@ -214,6 +215,7 @@ def test_check_reports_revision_fields(capsys):
     assert data["revisions"] == len(data["revision_sentences"]) > 0
     assert data["memory_propositions"] == 3
     assert data["propositions"] == {"env": 3, "sys": 5, "total": 8}
+    assert data["forbidden_fraction"] == 1.0 and data["forbidden_pairs"] == {"pairs": 4, "touched": 4}
 
 
 def test_explain_unrealizable_is_a_diagnostic(capsys, tmp_path):
