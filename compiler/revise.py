@@ -28,6 +28,9 @@ assumption is needed given the others, and a weaker `again` assumption survives 
 Each trial starts νZ from the winning region of the last realizable set (a trial only removes
 assumptions, so its winning region lies within it). Iterations of the mining loop cannot reuse a
 winning region (an added assumption makes the system win more), only the game and the translations.
+Then each `never` assumption is weakened while the spec stays realizable (`_weaken`): to its `again`
+form, then conditioned on the regions of the robots it does not name; and `forbidden` measures what
+the final set forbids (`Revision.forbidden`, reported as the forbidden fraction).
 When the loop cannot go on, `Revision.problem` says why: the mission is unrealizable even
 without any deadlock (E0901, naming a smallest set of goals that cannot be met together, through the
 provenance of their sentences), no new consistent candidate exists (E0902), or the iteration bound
@@ -495,8 +498,9 @@ def _with_assumptions(spec: Spec, assumptions, texts: Callable[[Assumption], str
 def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEFAULT_MAX_ITERATIONS,
            prune: bool = True, weaken: bool = True, progress: Progress | None = None,
            describe: Callable[[Assumption], str] | None = None) -> Revision:
-    """Run Algorithm 1 on `spec` (after the pass pipeline). `describe` gives each kept assumption the
-    note of its provenance (the English sentence); `progress` receives one line per step."""
+    """Run Algorithm 1 on `spec` (after the pass pipeline), then prune (`prune`) and weaken (`weaken`)
+    the assumptions. `describe` gives each kept assumption the note of its provenance (the English
+    sentence); `progress` receives one line per step."""
     from .consistency import keeps_environment_moving
     from .synth import synthesize
 
