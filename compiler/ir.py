@@ -361,6 +361,11 @@ class Motion:
         """All deadlock inputs: singleton ones in robot order, then pairwise ones."""
         return tuple(r.blocked for r in self.robots if r.blocked) + tuple(p.blocked for p in self.pairs)
 
+    def inputs_of(self, robot: str) -> tuple[str, ...]:
+        """The deadlock inputs that concern one robot: its singleton one, then its pairwise ones."""
+        single = tuple(r.blocked for r in self.robots if r.name == robot and r.blocked)
+        return single + tuple(p.blocked for p in self.pairs if robot in (p.first, p.second))
+
 
 @dataclass(frozen=True, slots=True)
 class Spec:

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Callable
 
 from .diagnostics import Diagnostic, Label
@@ -185,8 +186,6 @@ class _Game:
         self.parts: dict[Assumption, object] = {}
         self.watches = _watches(spec)
         self.lost: int | None = None
-        self._calm = None
-        self._calm_solved = False
 
     def part(self, a: Assumption):
         from .encoding import encode_expr
@@ -233,20 +232,18 @@ class _Game:
         still = bdd.quantify(rho & added, game.xp)
         return (can & ~still) == bdd.false and game.env_init != bdd.false
 
+    @cached_property
     def calm_plays(self):
         """The states of the plays when nothing blocks the robots (every deadlock input held false,
         the system keeping to its winning region then); None when the mission is unrealizable so."""
         from .encoding import encode_expr
         from .synth.gr1 import solve
 
-        if not self._calm_solved:
-            self._calm_solved = True
-            held = [self.game.translate(encode_expr(Not(Next(Var(x))), self.spec))
-                    for x in self.spec.motion.deadlock_inputs]
-            g = self.game.with_env_safety(held)
-            solution = solve(g, robotics_init=self.robotics_init, stop_early=False)
-            self._calm = _winning_plays(g, solution.Z) if solution.realizable else None
-        return self._calm
+        held = [self.game.translate(encode_expr(Not(Next(Var(x))), self.spec))
+                for x in self.spec.motion.deadlock_inputs]
+        g = self.game.with_env_safety(held)
+        solution = solve(g, robotics_init=self.robotics_init, stop_early=False)
+        return _winning_plays(g, solution.Z) if solution.realizable else None
 
     def peak_nodes(self) -> int:
         return self.game.peak_nodes()
@@ -433,7 +430,7 @@ def forbidden(game: _Game, kept: list[Assumption]) -> Forbidden | None:
     from .encoding import encode_expr
     from .passes.add_deadlock_memory import rising, stay
 
-    plays = game.calm_plays()
+    plays = game.calm_plays
     if plays is None:
         return None
     spec, base = game.spec, game.game
@@ -443,9 +440,7 @@ def forbidden(game: _Game, kept: list[Assumption]) -> Forbidden | None:
     rho_base, rho_kept = base.env_trans_all(), g.env_trans_all()
     m = spec.motion
     shares: list[float] = []
-    watched = [(r.blocked, r) for r in m.robots if r.blocked]
-    watched += [(p.blocked, m.robot(name)) for p in m.pairs for name in (p.first, p.second)]
-    for x, r in watched:
+    for x, r in ((x, r) for r in m.robots for x in m.inputs_of(r.name)):
         rise = base.translate(encode_expr(And((stay(m, r), rising(x))), spec))
         can = bdd.quantify(rho_base & rise, g.xp)
         still = bdd.quantify(rho_kept & rise, g.xp)

@@ -166,7 +166,6 @@ class LocalPlanner:
         t = time.perf_counter()
         motion = md.motion_set(m, state, s.epsilon)
         timing["motion_ms"] = (time.perf_counter() - t) * 1e3
-        rows = [(motion.G, motion.h, "motion")]
         t = time.perf_counter()
         region = None
         bounds = self._local_bounds(p)
@@ -185,28 +184,29 @@ class LocalPlanner:
                 timing["iris_ms"] = (time.perf_counter() - t) * 1e3
                 return self._brake(v, f"no free region: {exc}", timing, w, t0)
         self._warm = region.polytope
-        rows.append((region.G, region.h, "static"))
         timing["iris_ms"] = (time.perf_counter() - t) * 1e3
         t = time.perf_counter()
         hp = ag.velocity_obstacle_constraints(p, v, self.dilated_radius, self.dilated_half_height, others, s.tau)
         timing["agents_ms"] = (time.perf_counter() - t) * 1e3
-        for j, a in enumerate(others):
-            rows.append((hp.G[j:j + 1], hp.h[j:j + 1], f"agent:{a.name or j}"))
         if motion.empty:
             return self._brake(v, "no reference velocity keeps the tracking error within ε", timing, w, t0)
-        G = np.vstack([r[0] for r in rows])
-        h = np.concatenate([r[1] for r in rows])
-        labels = [r[2] for r in rows for _ in range(len(r[1]))]
+        G, h, labels = _constraints(motion, region, hp, others)
         t = time.perf_counter()
         res = qp.solve(v, w, s.omega, G, h)
         if not res.feasible:
             # pinned between an agent and the walls with the margins of r + ε: try once more with the
             # robot's true shape in the free space and the velocity obstacles (the others keep theirs)
-            retry = self._true_shape_rows(static_obstacles, bounds, p, pref, v, w, others, motion)
-            if retry is not None:
-                res, region, rows = retry
+            try:
+                free = region if recovering else iris.directed_polytope(
+                    static_obstacles, bounds, p, pref, s.tau, self.dilated_radius, self.dilated_half_height,
+                    at_p=(m.radius, m.half_height))
+            except iris.SeedInObstacle:
+                free = None
+            if free is not None:
+                hp = ag.velocity_obstacle_constraints(p, v, m.radius, m.half_height, others, s.tau)
+                G, h, labels = _constraints(motion, free, hp, others)
+                res, region = qp.solve(v, w, s.omega, G, h), free
                 recovering = recovering or res.feasible
-                labels = [r[2] for r in rows for _ in range(len(r[1]))]
         timing["qp_ms"] = (time.perf_counter() - t) * 1e3
         if not res.feasible:
             return self._brake(v, "Eq. (7) is infeasible", timing, w, t0, region)
@@ -215,23 +215,6 @@ class LocalPlanner:
         active = tuple(dict.fromkeys(labels[i] for i in res.active))
         return Command(res.x, FEASIBLE, active, timing, w,
                        reason="recovering: true shape required at p" if recovering else "", region=region)
-
-    def _true_shape_rows(self, static_obstacles, bounds, p, pref, v, w, others, motion):
-        """Eq. (7) with the robot's true radius and half height (no ε) in the free-space polytope and
-        in the velocity obstacles: (result, polytope, constraint rows), or None when even the true
-        shape is not free."""
-        m, s = self.model, self.settings
-        try:
-            free = iris.directed_polytope(static_obstacles, bounds, p, pref, s.tau, self.dilated_radius,
-                                          self.dilated_half_height, at_p=(m.radius, m.half_height))
-        except iris.SeedInObstacle:
-            return None
-        hp = ag.velocity_obstacle_constraints(p, v, m.radius, m.half_height, others, s.tau)
-        rows = [(motion.G, motion.h, "motion"), (free.G, free.h, "static")]
-        rows += [(hp.G[j:j + 1], hp.h[j:j + 1], f"agent:{a.name or j}") for j, a in enumerate(others)]
-        G = np.vstack([r[0] for r in rows])
-        h = np.concatenate([r[1] for r in rows])
-        return qp.solve(v, w, s.omega, G, h), free, rows
 
     def _brake(self, v, reason, timing, w, t0, region=None) -> Command:
         """Passive safety: slow down along the last feasible reference, reaching rest within the
@@ -249,3 +232,13 @@ class LocalPlanner:
             self._last = self._last * (new_speed / speed)
         timing["total_ms"] = (time.perf_counter() - t0) * 1e3
         return Command(self._last.copy(), BRAKING, (), timing, w, reason, region)
+
+
+def _constraints(motion, free, hp, others) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """The rows of Eq. (7): the motion set, the free-space polytope, one velocity-obstacle half-plane
+    per agent, with the label of each row ("motion", "static", "agent:<name>")."""
+    rows = [(motion.G, motion.h, "motion"), (free.G, free.h, "static")]
+    rows += [(hp.G[j:j + 1], hp.h[j:j + 1], f"agent:{a.name or j}") for j, a in enumerate(others)]
+    G = np.vstack([r[0] for r in rows])
+    h = np.concatenate([r[1] for r in rows])
+    return G, h, [r[2] for r in rows for _ in range(len(r[1]))]

@@ -96,8 +96,7 @@ class AddDeadlockMemory:
         def prov(note: str) -> Provenance:
             return Provenance(None, self.name, note)
 
-        inputs = {r.name: ([r.blocked] if r.blocked is not None else [])
-                  + [p.blocked for p in m.pairs if r.name in (p.first, p.second)] for r in robots}
+        inputs = {r.name: m.inputs_of(r.name) for r in robots}
         env_safety: list[Formula] = []
         env_liveness: list[Formula] = []
         sys_safety: list[Formula] = []
