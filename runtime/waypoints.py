@@ -7,18 +7,24 @@ of radius `clearance`, or in 3D a cylinder of that radius and half-height `half_
 lies in the union of the regions and outside the static obstacles, checked on the shape's outline; a
 thin region (a floor opening) fits a robot whose body reaches into the regions beside it.
 
+A fitting point is *roomy* when every grid point within `ROOM` times the clearance of it (across, in
+plan) fits too: the shape fits there with that much more room, so a robot that strays from its
+reference by its tracking bound is still clear of the walls.
+
 - The *anchor* of a region: its fitting point deepest inside it (where a robot waits).
 - The *entry* of a pair (α, β) of adjacent regions: the fitting point of β, at least one grid step
-  inside it, nearest to α.
+  inside it, nearest to α; a roomy one where β has roomy points.
 - The *route* of (α, β): shortest paths over the fitting points whose centre lies in α ∪ β (grid
-  neighbours, diagonals included) to β's entry, or for α = β, within α to its anchor.
+  neighbours, diagonals included) to β's entry, or for α = β, within α to its anchor. A step to or
+  from a point that is not roomy costs `TIGHT` times its length, so routes pass a doorway through its
+  middle and round a corner at a distance when there is room for it.
 
 Routes keep a diagonal grid step away from third regions where they can, and the entry is the
 candidate with the most room to them. `aim` follows the route from the grid point nearest the robot
 up to `LOOKAHEAD` metres ahead, to the farthest point whose straight line from the robot stays in
-α ∪ β, so a robot in α sent to β goes round corners and through doorways and enters β through their
-shared boundary, never through a third region. Everything depends only on the map and the sizes:
-deterministic.
+α ∪ β on fitting points (so it never cuts a wall's corner; a goal where nothing fits is exempt), so a robot in α sent to β goes round
+corners and through doorways and enters β through their shared boundary, never through a third
+region. Everything depends only on the map and the sizes: deterministic.
 """
 
 from __future__ import annotations
@@ -37,6 +43,8 @@ MAX_POINTS = 60_000   # grid points at most (the spacing grows to keep to it)
 OUTLINE_SIDES = 12    # sides of the polygon around a robot's dilated disc checked for a fit
 LOOKAHEAD = 0.8       # m along the route to the point the robot steers to, at most
 SIGHT_SAMPLES = 6     # points checked on the straight line to it (it must stay in the route's regions)
+ROOM = 0.5            # a roomy point has this many times the clearance of room beyond the fitting shape
+TIGHT = 3.0           # cost factor of a route's step to or from a point that is not roomy
 
 
 @dataclass(frozen=True)
@@ -80,6 +88,7 @@ class Waypoints:
                 kb = names.index(b)
                 idx = self._in_region(kb, inside=True)
                 idx = idx[self._clear_of_others(idx, (ka, kb))] if self._clear_of_others(idx, (ka, kb)).any() else idx
+                idx = idx[self.roomy[idx]] if self.roomy[idx].any() else idx
                 P = self.points[idx]
                 away = -self.signed[ka, idx]
                 best = _closest(P, away, -self._room(idx, (ka, kb)), self.step / 4)
@@ -119,6 +128,19 @@ class Waypoints:
         self.region = region
         self.depth = depth
         self.fits = (region >= 0) & self._fits(self.points)
+        self.roomy = self._roomy()
+
+    def _roomy(self) -> np.ndarray:
+        """The fitting points whose grid points within ROOM × clearance across fit too (an erosion)."""
+        from scipy.ndimage import binary_erosion
+
+        room = ROOM * self.clearance
+        reach = np.floor(room / self.spacing[:2] + 1e-9).astype(int)
+        axes = [np.arange(-k, k + 1) for k in reach] + [np.zeros(1, dtype=int)] * (len(self.shape) - 2)
+        offsets = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+        footprint = np.linalg.norm(offsets[..., :2] * self.spacing[:2], axis=-1) <= room + 1e-9
+        grid = self.fits.reshape(self.shape)
+        return binary_erosion(grid, structure=footprint, border_value=0).ravel()
 
     def _outline(self) -> np.ndarray:
         """Offsets of the points checked around a grid point: the centre and the polygon circumscribing
@@ -199,7 +221,8 @@ class Waypoints:
             ok = member[src] & member[dst]
             rows.append(local[src[ok]])
             cols.append(local[dst[ok]])
-            lengths.append(np.full(int(ok.sum()), float(np.linalg.norm(np.array(off) * self.spacing))))
+            tight = ~(self.roomy[src[ok]] & self.roomy[dst[ok]])
+            lengths.append(float(np.linalg.norm(np.array(off) * self.spacing)) * np.where(tight, TIGHT, 1.0))
         if len(nodes) == 0:
             return Route(goal, nodes, np.zeros(0, dtype=int), np.zeros(0))
         r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(lengths)
@@ -232,8 +255,11 @@ class Waypoints:
         t = np.linspace(0.0, 1.0, SIGHT_SAMPLES)[1:, None]
         Q = np.vstack([p * (1 - t) + q * t for q in points])
         located = self._locate(Q).reshape(len(points), -1)
+        # (a goal where the robot does not fit, in a region too tight for any fitting point, is exempt)
+        clear = self.fits[self._nearest(Q)].reshape(len(points), -1).all(axis=1)
+        clear |= ~self.fits[self._nearest(np.asarray(points))]
         names = self.workspace.region_names
-        ok = np.array([all(k >= 0 and names[k] in allowed for k in row) for row in located])
+        ok = clear & np.array([all(k >= 0 and names[k] in allowed for k in row) for row in located])
         best = int(np.flatnonzero(ok)[-1]) if ok.any() else 0
         return points[best]
 
@@ -262,7 +288,10 @@ class Waypoints:
 
     def fitting(self, point: Any) -> bool:
         """Whether a robot fits at the grid point nearest `point`."""
-        i = np.clip(np.floor((np.asarray(point, dtype=float) - self.lo) / self.spacing).astype(int), 0,
-                    np.array(self.shape) - 1)
-        return bool(self.fits[np.ravel_multi_index(tuple(i), self.shape)])
+        return bool(self.fits[self._nearest(np.asarray(point, dtype=float)[None, :])[0]])
+
+    def _nearest(self, Q: np.ndarray) -> np.ndarray:
+        """The index of the grid point nearest each point (clipped to the grid)."""
+        i = np.clip(np.floor((Q - self.lo) / self.spacing).astype(int), 0, np.array(self.shape) - 1)
+        return np.ravel_multi_index(tuple(i.T), self.shape)
 

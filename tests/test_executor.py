@@ -211,3 +211,40 @@ def test_quadrotors_climb_the_stairs_and_the_opening():
     assert 2.4 <= wp.entries[("ground_floor", "opening")][2] <= 2.6
     end, seen = _follow(wp, "stairs", "upper_floor", wp.entries[("ground_floor", "stairs")])
     assert ws.locate(end) == "upper_floor" and set(seen) <= {"stairs", "upper_floor"}
+
+
+BEDROOM_WALLS = """
+obstacle wall_bedroom_1 box (3.95, 0) (4.05, 1.5)
+obstacle wall_bedroom_2 box (3.95, 2.5) (4.05, 4)
+"""
+
+
+def _wall_distance(P, lo, hi):
+    gap = np.maximum(np.asarray(lo) - P, 0) + np.maximum(P - np.asarray(hi), 0)
+    return np.linalg.norm(gap, axis=-1)
+
+
+def test_routes_pass_a_doorway_through_its_middle_and_never_cut_its_corners(tmp_path):
+    """The bedroom's door is 1 m wide (y in [1.5, 2.5]) for a dilated radius of 0.3 m. Routes used to
+    hug a door post at exactly the clearance and the straight line to the aim cut the post's corner,
+    so that a robot's tracking error took it inside its margin, where it could stay stuck."""
+    rmap = tmp_path / "house.rmap"
+    rmap.write_text((EXAMPLES / "garbage_collection" / "house.rmap").read_text() + BEDROOM_WALLS)
+    ws = load_workspace(rmap)
+    wp = Waypoints(ws, 0.3)
+    for pair in [("bedroom", "hall"), ("hall", "bedroom")]:
+        assert abs(wp.entries[pair][1] - 2.0) <= 0.15, pair
+    posts = [((3.95, 0.0), (4.05, 1.5)), ((3.95, 2.5), (4.05, 4.0))]
+    grid = float(np.linalg.norm(wp.spacing)) / 2          # the sight line is checked at grid points
+    for region, target, start in [("bedroom", "hall", wp.anchors["bedroom"]), ("hall", "bedroom", wp.anchors["hall"]),
+                                  ("bedroom", "hall", (3.6, 1.3)), ("hall", "bedroom", (4.5, 1.2))]:
+        p = np.asarray(start, dtype=float)
+        for _ in range(200):
+            goal = wp.aim(region, target, p)
+            line = p + np.linspace(0, 1, 50)[:, None] * (goal - p)
+            room = min(float(_wall_distance(line, lo, hi).min()) for lo, hi in posts)
+            assert room >= 0.3 - grid, (region, target, p, goal, room)
+            if np.linalg.norm(goal - p) < 1e-9:
+                break
+            p = p + (goal - p) / max(1.0, np.linalg.norm(goal - p) / 0.1)
+        assert ws.locate(p) == target

@@ -135,7 +135,7 @@ def deadlock_specs(draw):
 @given(spec=deadlock_specs(), data=st.data(), wait=st.booleans())
 def test_add_deadlock_memory_means_eqs_2_to_5(spec, data, wait):
     """The formulas mean Eqs. (2)-(5), and with `dead_end_wait` the dead-end variant of (2): in a
-    region whose only neighbour is β, a robot remembering β may stay while one of its inputs is up."""
+    region whose only neighbour is β, a robot remembering β stays exactly while one of its inputs is up."""
     from rmc.compiler.passes.add_deadlock_memory import AddDeadlockMemory
 
     out, inverse = AddDeadlockMemory(dead_end_wait=wait).apply(spec)
@@ -179,7 +179,7 @@ def test_add_deadlock_memory_means_eqs_2_to_5(spec, data, wait):
             dead_end = wait and len(slots) == 2 and k == 1
             if then[y] and k < len(slots) and not dead_end and then[r.target] in (here_next, slots[k]):
                 expected = False                                    # (2)
-            if then[y] and dead_end and not any(up) and then[r.target] == here_next:
+            if then[y] and dead_end and any(up) != (then[r.target] == here_next):
                 expected = False                                    # (2), dead-end variant
             if now[y] and stays(r) != then[y]:
                 expected = False                                    # (3) held, cleared on leaving
@@ -209,8 +209,8 @@ def test_add_deadlock_memory_means_eqs_2_to_5(spec, data, wait):
 @pytest.mark.parametrize("wait", [False, True])
 def test_dead_end_wait_lets_a_blocked_robot_wait_only_while_it_is_blocked(wait):
     """Two regions a, b (each a dead end): the robot in a heading for b is blocked. Eq. (2) leaves it
-    no target (neither a nor b); the dead-end variant lets it wait in a (or keep heading for b) while
-    the input is up and sends it on toward b once the input falls."""
+    no target (neither a nor b); the dead-end variant makes it wait in a (it backs off the doorway)
+    while the input is up and sends it on toward b once the input falls."""
     from rmc.compiler.passes.add_deadlock_memory import AddDeadlockMemory
 
     regions = ("a", "b")
@@ -227,7 +227,7 @@ def test_dead_end_wait_lets_a_blocked_robot_wait_only_while_it_is_blocked(wait):
 
     blocked = {"r.target": "b", "r.blocked": False}
     for target in regions:   # the step in which the input rises and the memory of slot 1 (b) is set
-        assert allowed(blocked, {"r.target": target, "r.blocked": True, "r.memory.1": True}) == wait
+        assert allowed(blocked, {"r.target": target, "r.blocked": True, "r.memory.1": True}) == (wait and target == "a")
     waiting = {"r.target": "a", "r.blocked": True, "r.memory.1": True}
     for target in regions:   # the input falls while it still remembers: it must head out again
         assert allowed(waiting, {"r.target": target, "r.blocked": False, "r.memory.1": True}) == (wait and target == "b")

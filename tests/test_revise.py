@@ -64,21 +64,24 @@ def test_corridor_assumptions_are_all_needed():
 
 def test_dead_end_wait_frees_the_rooms_of_the_corridor(capsys):
     """The rooms are dead ends: under Eq. (2) a robot blocked there has no move, so leaving them must
-    be assumed free of deadlock; with the dead-end variant it waits and only the corridor's two
-    transitions are assumed, and the strategy still checks."""
+    be assumed free of deadlock; with the dead-end variant it waits, so a first deadlock on leaving a
+    room is allowed (only a second one in the same visit is assumed away), the corridor's two
+    transitions stay assumed, and the strategy still checks."""
     from rmc.compiler.passes import default_pipeline
 
     compiled = compile_spec(CORRIDOR / "corridor.rml", passes=default_pipeline(dead_end_wait=True))
     r = revise(compiled.spec)
     assert r.realizable and r.problem is None
-    assert {(a.robots[0].region, a.robots[0].target) for a in r.assumptions} == {
-        ("corridor", "room_b"), ("corridor", "room_a")}
+    never = {(a.robots[0].region, a.robots[0].target) for a in r.assumptions if not a.robots[0].remembers}
+    again = {(a.robots[0].region, a.robots[0].target) for a in r.assumptions if a.robots[0].remembers}
+    assert never == {("corridor", "room_b"), ("corridor", "room_a")}
+    assert again <= {("room_a", "corridor"), ("room_b", "corridor")}
     assert strategy_is_checked(r.spec) > 0
     _plain, paper = revised(str(CORRIDOR / "corridor.rml"))
     assert {("room_a", "corridor"), ("room_b", "corridor")} <= {
         (a.robots[0].region, a.robots[0].target) for a in paper.assumptions}
     code, out, _err = run(capsys, "check", CORRIDOR / "corridor.rml", "--dead-end-wait", "--json")
-    assert code == 0 and json.loads(out)["revisions"] == 2
+    assert code == 0 and json.loads(out)["revisions"] == len(r.assumptions)
 
 
 def test_dead_end_wait_needs_deadlock_resolution(capsys):

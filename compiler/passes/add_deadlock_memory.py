@@ -11,8 +11,8 @@ stay^i_α = π^i_α ∧ ○π^i_α and ψ^i_αβ = stay^i_α ∧ π^i_act,β:
        slots beyond |Adj(α)| are off in α: □(○π^i_α ⇒ ¬○y^i_k);
        in a dead end (α's only neighbour is β) that leaves the robot no move at all, so the environment
        must never block it there. With `dead_end_wait` the rule for that slot is instead
-       □(○π^i_α ∧ ○y^i_k ∧ ∧_x ¬○x ⇒ ¬○π^i_act,α) over the robot's deadlock inputs x: it may wait
-       while it is blocked and must head out again once no input is up;
+       □(○π^i_α ∧ ○y^i_k ⇒ (∨_x ○x ⇔ ○π^i_act,α)) over the robot's deadlock inputs x: it backs off
+       into α while it is blocked and heads out again once no input is up;
 - (3)  □(θ^i ∧ ψ^i_αβ ⇒ ○y^i_k)   set on a rising edge;   □(y^i_k ⇒ (stay^i ⇔ ○y^i_k))   held while
        the robot stays in α, cleared when it leaves;
 - (4)  □(θ^ij ⇒ ∨_{t∈{i,j}} ∧_{α,β} (ψ^t_αβ ⇒ ○y^t_k))     at least one of the two robots remembers;
@@ -115,12 +115,13 @@ class AddDeadlockMemory:
                         continue
                     beta = slots[k]
                     if self.dead_end_wait and beta != alpha and len(slots) == 2:
-                        # the variant: α's only exit is β; the robot may wait while it is blocked
-                        # and must head out again once none of its deadlock inputs is up
+                        # the variant: α's only exit is β; the robot backs off into α while it is
+                        # blocked (pressing on toward β would keep it stuck in the doorway) and heads
+                        # out again once none of its deadlock inputs is up
                         sys_safety.append(Formula(
-                            Implies(conj([here, Next(Var(y))] + [Not(Next(Var(x))) for x in inputs[r.name]]),
-                                    Not(Next(Eq(r.target, alpha)))),
-                            prov(f"{r.name} blocked in {alpha}, a dead end, waits only while it is blocked "
+                            Implies(And((here, Next(Var(y)))),
+                                    Iff(disj(Next(Var(x)) for x in inputs[r.name]), Next(Eq(r.target, alpha)))),
+                            prov(f"{r.name} blocked in {alpha}, a dead end, waits there while it is blocked "
                                  "(Eq. 2, dead-end variant)")))
                         continue
                     banned = (alpha,) if beta == alpha else (alpha, beta)
