@@ -576,10 +576,8 @@ def test_large_strategy():
 # --------------------------------------------------------------------------- synthesizer output
 
 def _synthesize():
-    try:
-        from rmc.compiler.synth import synthesize
-    except ImportError:
-        pytest.skip("rmc.compiler.synth.synthesize is not available yet")
+    from rmc.compiler.synth import synthesize     # a broken install fails here, it is never skipped
+
     return synthesize
 
 
