@@ -22,9 +22,10 @@ reference by its tracking bound is still clear of the walls.
 Routes keep a diagonal grid step away from third regions where they can, and the entry is the
 candidate with the most room to them. `aim` follows the route from the grid point nearest the robot
 up to `LOOKAHEAD` metres ahead, to the farthest point whose straight line from the robot stays in
-α ∪ β on fitting points (so it never cuts a wall's corner; a goal where nothing fits is exempt), so a robot in α sent to β goes round
-corners and through doorways and enters β through their shared boundary, never through a third
-region. Everything depends only on the map and the sizes: deterministic.
+α ∪ β on fitting points (so it never cuts a wall's corner; a goal where nothing fits is exempt), so
+a robot in α sent to β goes round corners and through doorways and enters β through their shared
+boundary, never through a third region. Everything depends only on the map and the sizes:
+deterministic.
 """
 
 from __future__ import annotations
