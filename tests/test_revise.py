@@ -420,3 +420,26 @@ def test_pruning_without_solving_drops_only_what_no_play_of_the_system_meets():
     assert unused and len(unused) < len(kept)
     rest = [a for a in kept if a not in unused]
     assert game.solve(rest, complete=True).realizable
+
+
+def test_the_hall_exits_toward_the_patrol_rooms_admit_no_further_weakening():
+    """Garbage collection: of the hall's exits toward the patrol rooms, hall → living room carries no
+    `never` assumption and hall → bedroom (the bedroom is a dead end) one per robot, conditioned on the
+    other robot's region. None of those admits a weaker form of the kinds the search tries: its
+    `again` form, one region fewer in its condition, or no assumption at all each leave the spec
+    unrealizable (the rest of the set unchanged)."""
+    compiled, r = revised(str(EXAMPLES / "garbage_collection" / "garbage_collection.rml"))
+    spec = compiled.spec
+    exits = [a for a in r.assumptions if a.kind == NEVER and a.robots[0].region == "hall"
+             and a.robots[0].target in ("bedroom", "living_room")]
+    assert {(a.robots[0].robot, a.robots[0].target) for a in exits} == {("nao1", "bedroom"), ("nao2", "bedroom")}
+    for a in exits:
+        weaker = [replace(a, kind=AGAIN, robots=tuple(replace(s, remembers=True) for s in a.robots))]
+        for k, (other, regions) in enumerate(a.context):
+            for g in regions if len(regions) > 1 else ():
+                narrower = tuple(x for x in regions if x != g)
+                weaker.append(replace(a, context=a.context[:k] + ((other, narrower),) + a.context[k + 1:]))
+        for w in weaker + [None]:
+            assert w is None or implies(spec, a.expr(spec), w.expr(spec)), sentence(w)
+            trial = [b.formula(spec) for b in r.assumptions if b != a] + ([w.formula(spec)] if w else [])
+            assert not synthesize(spec.with_added(env_safety=trial)).realizable, (sentence(a), w and sentence(w))
