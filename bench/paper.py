@@ -154,10 +154,16 @@ def _ratio(a: int, b: int) -> str:
     return f"{a / b:.1f}×" if b else f"{a} (none without)"
 
 
-def first_seed(runs: list[dict], seeds: list[int], test) -> int:
+def first_seed(runs: list[dict], seeds: list[int], test, what: str, quick: bool) -> int:
+    """The first seed whose run has the property a figure's caption states (`what`). None is an error,
+    never a silent fallback to a seed without it; `--quick` (a smoke test) warns and goes on."""
     for seed, r in zip(seeds, runs):
         if test(r):
             return seed
+    message = f"bench/paper.py: no seed of {len(seeds)} has {what}; the figure would not show it"
+    if not quick:
+        raise SystemExit(message)
+    print(message + " (--quick: seed 0 drawn)", file=sys.stderr)
     return seeds[0]
 
 
@@ -182,7 +188,8 @@ def main(argv=None) -> int:
     e1 = variant("example1", build, mission_extra="dynamic obstacles\n")
     e1_options = {"duration": 120.0 * scale, "obstacles": 1, "kind": "blocker"}
     e1_compiled, e1_pkgs, e1_runs = experiment(e1, VARIANTS, e1_options, seeds, build, args.jobs)
-    stuck = first_seed(e1_runs["no resolution"], seeds, lambda r: any(not e["resolved"] for e in r["events"]))
+    stuck = first_seed(e1_runs["no resolution"], seeds, lambda r: any(not e["resolved"] for e in r["events"]),
+                       "an unresolved deadlock without resolution (Fig. 1b)", args.quick)
     figure([(e1_pkgs[n], stuck, e1_options, f"({c}) {n}, seed {stuck}") for c, n in zip("abc", VARIANTS)],
            figures / "fig1.png")
 
@@ -194,7 +201,8 @@ def main(argv=None) -> int:
     gc_compiled, gc_pkgs, gc_runs = experiment(gc, gc_variants, gc_options, seeds, build, args.jobs)
     subprocess.run([sys.executable, "-m", "rmc", "explain", str(gc), "--figure", str(figures / "fig3a.png")],
                    check=True, capture_output=True)
-    resolved_seed = first_seed(gc_runs["integrated"], seeds, lambda r: any(e["resolved"] for e in r["events"]))
+    resolved_seed = first_seed(gc_runs["integrated"], seeds, lambda r: any(e["resolved"] for e in r["events"]),
+                               "a resolved deadlock in the house (Sect. 7.1)", args.quick)
     figure([(gc_pkgs["integrated"], resolved_seed, gc_options, f"integrated, seed {resolved_seed}")],
            figures / "garbage_run.png")
 
@@ -209,7 +217,8 @@ def main(argv=None) -> int:
     qd_options = {"duration": 90.0 * scale, "obstacles": 1, "kind": "blocker"}
     qd_variants = {"no resolution": ["--no-deadlock-resolution"], "integrated": []}   # no dead end there
     qd_compiled, qd_pkgs, qd_runs = experiment(qd, qd_variants, qd_options, seeds, build, args.jobs)
-    q_seed = first_seed(qd_runs["integrated"], seeds, lambda r: any(e["resolved"] for e in r["events"]))
+    q_seed = first_seed(qd_runs["integrated"], seeds, lambda r: any(e["resolved"] for e in r["events"]),
+                        "a resolved deadlock of the quadrotors (Sect. 7.3)", args.quick)
     figure([(qd_pkgs[n], q_seed, qd_options, f"{n}, seed {q_seed}") for n in qd_variants], figures / "fig4.png",
            three_d=True)
 
