@@ -552,6 +552,14 @@ class Controller:
             self.state, stepped = first, True
         elif inputs != self.inputs or obs.time - self._last_step >= self.stutter_period - 1e-9:
             now = a.valuation(self.state)
+            if detection is None and self._held is not None and pkg.monitor.broken(now, inputs):
+                # the hold is the executor's, not the environment's: a held input that an assumption
+                # forbids in the state reached since (a `never` one names the input's value, not its
+                # rise) falls rather than count as a violation on every step it stays up
+                down = dict(inputs)
+                down[self._held[0].input] = False
+                if not pkg.monitor.broken(now, down):
+                    inputs, self._held = down, None
             nxt = a.successor(self.state, inputs)
             if nxt is None and detection is None and self._held is not None:
                 # the strategy has no answer with the held input up: let it fall

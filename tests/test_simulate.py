@@ -151,3 +151,19 @@ def test_animation_gif_and_a_clear_error_for_mp4_without_ffmpeg(packages, tmp_pa
     if shutil.which("ffmpeg") is None:
         with pytest.raises(ControllerError, match="needs ffmpeg"):
             animate(run, tmp_path / "run.mp4")
+
+
+def test_a_held_deadlock_input_is_not_counted_as_a_violation_on_every_step(tmp_path):
+    """Example1 with a blocker in the passage (Fig. 1c of bench/paper.py), seed 2: a robot is blocked
+    14 times. An answered input is held up for the sensing hold; after the strategy has turned the
+    robot round in the passage, a `never` assumption forbids that input's value there, and the held
+    input used to break it on each step (27 violations for 14 deadlocks). It now falls instead: each
+    deadlock breaks an assumption at most once."""
+    for f in (EXAMPLES / "example1").iterdir():
+        text = f.read_text() + ("dynamic obstacles\n" if f.suffix == ".rml" else "")
+        (tmp_path / f.name).write_text(text)
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["compile", str(tmp_path / "example1.rml"), "-o", str(tmp_path / "out"), "--json"]) == 0
+    m = simulate(tmp_path / "out" / "example1_controller", seed=2, duration=120.0, obstacles=1, kind="blocker").metrics
+    assert m["deadlocks"] >= 5 and m["collisions"] == 0
+    assert m["assumption_violations"] <= m["deadlocks"], m
