@@ -88,7 +88,8 @@ class Waypoints:
             for b in neighbours:
                 kb = names.index(b)
                 idx = self._in_region(kb, inside=True)
-                idx = idx[self._clear_of_others(idx, (ka, kb))] if self._clear_of_others(idx, (ka, kb)).any() else idx
+                clear = self._clear_of_others(idx, (ka, kb))
+                idx = idx[clear] if clear.any() else idx
                 idx = idx[self.roomy[idx]] if self.roomy[idx].any() else idx
                 P = self.points[idx]
                 away = -self.signed[ka, idx]
