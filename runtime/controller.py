@@ -279,7 +279,9 @@ def _obstacle(what: str, o: object, dimension: int, map_name: str) -> None:
 @dataclass(frozen=True, eq=False)
 class RobotCommand:
     """For one robot: the reference velocity to track, the region it is in and the one it heads for,
-    the point it steers to, its active actions, and the planner's status ("ok" or "braking")."""
+    the point it steers to, its active actions, and the planner's status ("ok" or "braking").
+    `heading` (unicycles at rest, braking): turn on the spot toward this heading (rad, world frame)
+    instead of tracking the velocity; None otherwise."""
 
     velocity: np.ndarray
     region: str
@@ -289,6 +291,7 @@ class RobotCommand:
     status: str
     reason: str = ""
     planner_ms: float = 0.0
+    heading: float | None = None
 
 
 @dataclass
@@ -644,19 +647,36 @@ class Controller:
             neighbours = [agents[n] for n in self.robots if n != r.name] + cooperative
             room = _stopping_distance(planner, o.velocity)
             obstacles = [replace(x, radius=x.radius + room) for x in others]
-            cmd = planner.step(o.state, aim, neighbours, obstacles, static=static)
+            cmd = planner.step(o.state, aim, neighbours, obstacles, static=static,
+                               away=self._away(planner, p, region, target))
             commands[r.name] = RobotCommand(cmd.velocity, region, target, aim, actions, cmd.status, cmd.reason,
-                                            cmd.timing.get("total_ms", 0.0))
+                                            cmd.timing.get("total_ms", 0.0), cmd.heading)
         return commands
 
     def static_pieces(self, planner: LocalPlanner, p: np.ndarray, region: str, target: str) -> list[np.ndarray]:
         """The static obstacles of one planning step near p: the space outside the region an agent is
         in, the one it heads for, and every region its dilated shape overlaps (`navigable`)."""
-        reach = planner.dilated_radius if p.size == 2 else math.hypot(planner.dilated_radius,
-                                                                       planner.dilated_half_height)
-        allowed = {region, target} | self._touched(p, reach)
+        allowed = {region, target} | self._touched(p, _reach(planner, p))
         ext = planner.local_extent
         return self.blocked.pieces(sorted(allowed), p - ext, p + ext)
+
+    def _away(self, planner: LocalPlanner, p: np.ndarray, region: str, target: str) -> list[np.ndarray]:
+        """For each region the robot's dilated shape overlaps that it is neither in nor sent to: the
+        unit vector away from it (minus the gradient of its signed distance at p). The planner keeps
+        n·u ≥ 0: free space for the shape, not a way in, so that avoiding an agent along a boundary
+        does not carry the robot's centre into a third region (a move the strategy's environment
+        assumptions rule out: from α toward β the robot ends in α or β)."""
+        out = []
+        for name in sorted(self._touched(p, _reach(planner, p)) - {region, target}):
+            shape = self.workspace.region(name).shape
+            h = 1e-4
+            steps = np.vstack([np.eye(p.size), -np.eye(p.size)]) * h
+            d = geometry.boundary_distances(shape, p + steps)
+            grad = (d[:p.size] - d[p.size:]) / (2 * h)
+            norm = float(np.linalg.norm(grad))
+            if norm > 1e-9:
+                out.append(-grad / norm)
+        return out
 
     def _touched(self, p: np.ndarray, reach: float) -> set[str]:
         """Regions within `reach` of the robot's centre: never an obstacle while the robot overlaps them."""
@@ -665,6 +685,12 @@ class Controller:
             if geometry.boundary_distances(reg.shape, p)[0] > -reach:
                 out.add(reg.name)
         return out
+
+
+def _reach(planner: LocalPlanner, p: np.ndarray) -> float:
+    """How far from its centre an agent's dilated shape reaches (its radius, or the half diagonal of
+    its cylinder in 3D)."""
+    return planner.dilated_radius if p.size == 2 else math.hypot(planner.dilated_radius, planner.dilated_half_height)
 
 
 _WAYPOINTS: dict[tuple[str, float, float], Waypoints] = {}

@@ -259,12 +259,16 @@ def _sim_quad(m: RobotModel | Dynamics, axis: str, dv: np.ndarray, a0: np.ndarra
     return np.stack(out, axis=1)
 
 
-def advance(m: RobotModel, z: State, u: Any, duration: float) -> tuple[State, np.ndarray]:
+def advance(m: RobotModel, z: State, u: Any, duration: float,
+            heading: float | None = None) -> tuple[State, np.ndarray]:
     """The state after following the reference p + u t for `duration` (a multiple of DT), and the
-    positions on the way (as `simulate`)."""
+    positions on the way (as `simulate`). `heading` (unicycles only, with u = 0): turn in place
+    toward that heading instead (`turn_in_place`)."""
     u = np.asarray(u, dtype=float)
     p0 = np.asarray(z.position, dtype=float)
     steps = int(round(duration / DT))
+    if heading is not None and m.controller == "lqr_unicycle":
+        return turn_in_place(dynamics(m), z, heading, steps)
     t = np.arange(steps + 1)[:, None] * DT
     fin: list = []
     if m.controller == "lqr_double_integrator":
@@ -288,6 +292,26 @@ def advance(m: RobotModel, z: State, u: Any, duration: float) -> tuple[State, np
     vel = tuple(float(u[k] + fin[k][0, 1]) for k in range(3))
     acc = tuple(float(fin[k][0, 2]) for k in range(3))
     return State(tuple(P[-1]), vel, 0.0, acc), P
+
+
+def turn_in_place(d: Dynamics, z: State, heading: float, steps: int) -> tuple[State, np.ndarray]:
+    """A unicycle's turn on the spot toward `heading`: the forward speed brakes at a_max (the planner
+    asks for a turn only once the robot is at rest) while the turn rate, saturated at ω_max, closes the
+    heading error without overshoot. A disc turning on the spot keeps its footprint: this is the
+    passive-safe move of a unicycle whose current heading admits no reference of Eq. (7)."""
+    x, y = (float(c) for c in z.position)
+    th = float(z.heading)
+    v = float(np.linalg.norm(z.velocity))
+    out = [(x, y)]
+    for _ in range(steps):
+        err = math.remainder(heading - th, 2 * math.pi)
+        w = max(-d.turn_rate, min(d.turn_rate, err / DT))
+        v_next = max(0.0, v - d.max_acceleration * DT)
+        vm, thm = 0.5 * (v + v_next), th + 0.5 * DT * w
+        x, y = x + DT * vm * math.cos(thm), y + DT * vm * math.sin(thm)
+        th, v = th + DT * w, v_next
+        out.append((x, y))
+    return State((x, y), (v * math.cos(th), v * math.sin(th)), th), np.array(out)
 
 
 def tracking_error(m: RobotModel, z: State, u: Any, duration: float = HORIZON) -> float:

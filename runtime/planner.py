@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
 import numpy as np
@@ -32,6 +32,8 @@ from .models import RobotModel, State
 
 FEASIBLE = "ok"
 BRAKING = "braking"
+AT_REST = 0.01                       # a unicycle slower than this fraction of its top speed may turn on the spot
+TURN_STEP = math.pi / 8              # the headings a unicycle at rest tries when Eq. (7) is infeasible
 
 
 @dataclass(frozen=True)
@@ -51,7 +53,8 @@ class Settings:
 class Command:
     """`velocity` the reference velocity u*; `status` FEASIBLE or BRAKING (with `reason`); `active`
     labels of the constraints active at u* ("motion", "static", "speed", "agent:<name>"); `timing`
-    in milliseconds per stage; `preferred` the corrected preferred velocity ū + repulsion."""
+    in milliseconds per stage; `preferred` the corrected preferred velocity ū + repulsion; `heading`
+    (a braking unicycle at rest only) the heading to turn to on the spot (`models.turn_in_place`)."""
 
     velocity: np.ndarray
     status: str
@@ -60,6 +63,7 @@ class Command:
     preferred: np.ndarray | None = None
     reason: str = ""
     region: iris.DirectedRegion | None = None
+    heading: float | None = None       # braking unicycle at rest: turn on the spot toward this heading
 
     @property
     def braking(self) -> bool:
@@ -145,9 +149,12 @@ class LocalPlanner:
         return A, b
 
     def step(self, state: State, goal: Any, neighbours: Sequence[Agent] = (),
-             obstacles: Sequence[Agent] = (), static: Sequence[np.ndarray] | None = None) -> Command:
+             obstacles: Sequence[Agent] = (), static: Sequence[np.ndarray] | None = None,
+             away: Sequence[np.ndarray] = ()) -> Command:
         """One planning step toward `goal`. `static` replaces the map's static obstacles for this step
-        (the executor passes the space outside the regions the robot may be in, `navigable`)."""
+        (the executor passes the space outside the regions the robot may be in, `navigable`); `away`
+        unit vectors n with n·u ≥ 0 (the executor passes one per region the robot overlaps but is
+        neither in nor sent to: it may stay over it, not go deeper)."""
         s = self.settings
         static_obstacles = self.obstacles if static is None else list(static)
         m = self.model
@@ -190,9 +197,16 @@ class LocalPlanner:
         timing["agents_ms"] = (time.perf_counter() - t) * 1e3
         if motion.empty:
             return self._brake(v, "no reference velocity keeps the tracking error within ε", timing, w, t0)
-        G, h, labels = _constraints(motion, region, hp, others)
+        away = [np.asarray(n, dtype=float) for n in away]
+        G, h, labels = _constraints(motion, region, hp, others, away)
         t = time.perf_counter()
         res = qp.solve(v, w, s.omega, G, h)
+        if not res.feasible and away:
+            # keeping off a region yields to avoiding the agents: entering it breaks an assumption the
+            # strategy recovers from, a collision nothing does
+            away = []
+            G, h, labels = _constraints(motion, region, hp, others)
+            res = qp.solve(v, w, s.omega, G, h)
         if not res.feasible:
             # pinned between an agent and the walls with the margins of r + ε: try once more with the
             # robot's true shape in the free space and the velocity obstacles (the others keep theirs)
@@ -204,17 +218,43 @@ class LocalPlanner:
                 free = None
             if free is not None:
                 hp = ag.velocity_obstacle_constraints(p, v, m.radius, m.half_height, others, s.tau)
-                G, h, labels = _constraints(motion, free, hp, others)
+                G, h, labels = _constraints(motion, free, hp, others, away)
                 res, region = qp.solve(v, w, s.omega, G, h), free
                 recovering = recovering or res.feasible
-        timing["qp_ms"] = (time.perf_counter() - t) * 1e3
         if not res.feasible:
+            heading = self._turn(state, region, hp, others, away, w)
+            timing["qp_ms"] = (time.perf_counter() - t) * 1e3
+            if heading is not None:
+                cmd = self._brake(v, "turning in place: Eq. (7) is infeasible at this heading", timing, w, t0,
+                                  region)
+                return replace(cmd, heading=heading)
             return self._brake(v, "Eq. (7) is infeasible", timing, w, t0, region)
+        timing["qp_ms"] = (time.perf_counter() - t) * 1e3
         self._last = res.x.copy()
         timing["total_ms"] = (time.perf_counter() - t0) * 1e3
         active = tuple(dict.fromkeys(labels[i] for i in res.active))
         return Command(res.x, FEASIBLE, active, timing, w,
                        reason="recovering: true shape required at p" if recovering else "", region=region)
+
+    def _turn(self, state: State, region, hp, others, away, w) -> float | None:
+        """For a unicycle at rest whose heading admits no reference of Eq. (7): the nearest heading
+        (in steps of TURN_STEP) at which one would be feasible with the same free space and velocity
+        obstacles, or None. Turning on the spot keeps a disc's footprint, so the turn is as safe as
+        standing still; it is what frees a robot that stopped facing a wall inside its margin, where
+        the motion set (no reference behind a unicycle at rest) leaves nothing that restores it."""
+        m = self.model
+        if m.controller != "lqr_unicycle" or float(np.linalg.norm(state.velocity)) > AT_REST * m.max_speed:
+            return None
+        zero = tuple(np.zeros(len(state.position)))
+        for delta in _turns():
+            heading = state.heading + delta
+            motion = md.motion_set(m, replace(state, velocity=zero, heading=heading), self.settings.epsilon)
+            if motion.empty:
+                continue
+            G, h, _ = _constraints(motion, region, hp, others, away)
+            if qp.solve(np.zeros(len(zero)), w, self.settings.omega, G, h).feasible:
+                return heading
+        return None
 
     def _brake(self, v, reason, timing, w, t0, region=None) -> Command:
         """Passive safety: slow down along the last feasible reference, reaching rest within the
@@ -234,11 +274,19 @@ class LocalPlanner:
         return Command(self._last.copy(), BRAKING, (), timing, w, reason, region)
 
 
-def _constraints(motion, free, hp, others) -> tuple[np.ndarray, np.ndarray, list[str]]:
+def _turns() -> list[float]:
+    """Heading offsets to try, nearest first: ±TURN_STEP, ±2·TURN_STEP, …, π."""
+    n = round(math.pi / TURN_STEP)
+    return [sign * k * TURN_STEP for k in range(1, n + 1) for sign in ((1,) if k == n else (1, -1))]
+
+
+def _constraints(motion, free, hp, others, away=()) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """The rows of Eq. (7): the motion set, the free-space polytope, one velocity-obstacle half-plane
-    per agent, with the label of each row ("motion", "static", "agent:<name>")."""
+    per agent, with the label of each row ("motion", "static", "agent:<name>"), and n·u ≥ 0 for each
+    n of `away` ("region")."""
     rows = [(motion.G, motion.h, "motion"), (free.G, free.h, "static")]
     rows += [(hp.G[j:j + 1], hp.h[j:j + 1], f"agent:{a.name or j}") for j, a in enumerate(others)]
+    rows += [(-n[None, :], np.zeros(1), "region") for n in away]
     G = np.vstack([r[0] for r in rows])
     h = np.concatenate([r[1] for r in rows])
     return G, h, [r[2] for r in rows for _ in range(len(r[1]))]

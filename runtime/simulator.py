@@ -157,7 +157,7 @@ class _Obstacle:
             # overlaps the region behind it, which must not be a wall to it)
             static = self.ctl.static_pieces(self.planner, p, self.region, self.target)
             cmd = self.planner.step(self.state, goal, robots, (), static=static)
-            self.state, _ = md.advance(self.model, self.state, cmd.velocity, dt)
+            self.state, _ = md.advance(self.model, self.state, cmd.velocity, dt, heading=cmd.heading)
         seen = self.ctl.workspace.locate(self.position)
         if seen is not None:
             self.region = seen
@@ -424,7 +424,7 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
             planner_ms.append(c.planner_ms)
             braking += c.status != "ok"
             before = np.asarray(states[n].position, dtype=float)
-            states[n], _ = md.advance(models[n], states[n], c.velocity, dt)
+            states[n], _ = md.advance(models[n], states[n], c.velocity, dt, heading=c.heading)
             travelled += float(np.linalg.norm(np.asarray(states[n].position) - before))
         robot_agents = [ctl._agent(n, obs.robots[n]) for n in names]
         for o in obstacles:

@@ -196,3 +196,63 @@ def test_braking_before_any_feasible_step_slows_the_robot_down_from_its_own_velo
     P = md.simulate(m, z, c.velocity, SET.tau)
     ref = np.asarray(z.position) + c.velocity * (np.arange(len(P))[:, None] * md.DT)
     assert np.max(np.linalg.norm(P - ref, axis=1)) <= SET.epsilon
+
+
+def test_a_unicycle_at_rest_facing_a_wall_inside_its_margin_turns_on_the_spot_and_leaves():
+    """A humanoid stopped within ε of the wall it faces, its goal behind it: no reference of Eq. (7)
+    exists at that heading (a unicycle at rest cannot track one behind it, and none beside it restores
+    the margin), so it used to brake for good. It must turn on the spot (footprint unchanged), then
+    walk off with its true shape clear of the wall all along and its margin back."""
+    m = md.model("humanoid")
+    wall = vertices(Box((1.0, -2.0), (1.4, 2.0)))
+    bounds = (np.vstack([np.eye(2), -np.eye(2)]), np.full(4, 6.0))
+    gap = 0.05                                           # < ε = 0.1
+    z = start_state(m, (1.0 - m.radius - gap, 0.0), (0.0, 0.0), heading=0.0)
+    pl = LocalPlanner(m, ([wall], bounds), SET)
+    first = pl.step(z, (-2.0, 0.0))
+    assert first.status == BRAKING and first.heading is not None and "turning" in first.reason
+    turned = moved = False
+    for _ in range(200):
+        c = pl.step(z, (-2.0, 0.0))
+        before = z
+        z, P = md.advance(m, z, c.velocity, SET.dt, heading=c.heading)
+        assert np.all(1.0 - P[:, 0] >= m.radius - 1e-9)                # the true shape never meets the wall
+        if c.heading is not None:
+            turned = True
+            np.testing.assert_allclose(z.position, before.position, atol=1e-9)   # on the spot
+        moved = moved or c.status == FEASIBLE
+    assert turned and moved
+    assert 1.0 - z.position[0] - m.radius >= SET.epsilon                # the margin is back
+
+
+def test_a_turn_on_the_spot_closes_the_heading_error_at_the_turn_rate_without_overshoot():
+    m = md.model("differential_drive")
+    rate = md.dynamics(m).turn_rate
+    z = start_state(m, (0.5, -0.5), (0.0, 0.0), heading=2.0)
+    z1, P = md.advance(m, z, (0.0, 0.0), 0.2, heading=-2.0)              # the short way: through ±π
+    assert math.isclose(z1.heading, 2.0 + 0.2 * rate, abs_tol=1e-9)
+    z2, _ = md.advance(m, z1, (0.0, 0.0), 2.0, heading=-2.0)
+    assert math.isclose(math.remainder(z2.heading + 2.0, 2 * math.pi), 0.0, abs_tol=1e-9)
+    np.testing.assert_allclose(P, np.tile([0.5, -0.5], (len(P), 1)))
+
+
+def test_away_keeps_the_reference_off_a_region_the_robot_overlaps_but_is_not_sent_to():
+    """An agent coming down on a robot that stands just above a boundary pushes it down, across the
+    boundary into a third region; with that region's normal in `away` the reference keeps off it
+    where avoiding the agent allows (the strategy's assumptions say a robot ends where it is or where
+    it is sent), and gives way where only going down avoids the agent (a collision is worse)."""
+    m = md.model("holonomic")
+    z = start_state(m, (0.0, 0.06), (0.0, 0.0))
+    down = np.array([0.0, 1.0])
+    for y, speed, yields in [(2.0, -0.3, False), (1.2, -0.5, True)]:
+        walker = Agent((0.05, y), (0.0, speed), 0.3, epsilon=0.0, cooperative=False, name="walker")
+        c = LocalPlanner(m, None, SET).step(z, (3.0, 0.3), (), [walker], away=[down])
+        assert c.status == FEASIBLE and (c.velocity[1] < -1e-3) == yields
+        P = md.simulate(m, z, c.velocity, SET.tau)
+        q = np.array(walker.position) + np.outer(np.arange(len(P)) * md.DT, walker.velocity)
+        assert np.all(np.linalg.norm(P - q, axis=1) >= m.radius + 0.3 - 1e-9)    # clear of the agent
+    walker = Agent((-0.3, 1.4), (0.0, -0.4), 0.3, epsilon=0.0, cooperative=False, name="walker")
+    free = LocalPlanner(m, None, SET).step(z, (3.0, -0.5), (), [walker])      # a goal beyond the boundary
+    kept = LocalPlanner(m, None, SET).step(z, (3.0, -0.5), (), [walker], away=[down])
+    assert free.velocity[1] < -1e-3 and kept.status == FEASIBLE and "region" in kept.active
+    assert abs(kept.velocity[1]) <= 1e-9 and kept.velocity[0] > 0.1          # it slides along instead
