@@ -80,12 +80,15 @@ def _compile(path: Path, args):
         raise _UsageError("--baseline separation already runs without deadlock resolution; drop "
                           "--no-deadlock-resolution")
     wait = getattr(args, "dead_end_wait", False)
-    if wait and (baseline is not None or args.no_deadlock_resolution):
-        raise _UsageError("--dead-end-wait changes how blocked robots react, which needs deadlock resolution; "
-                          "drop " + ("--baseline" if baseline is not None else "--no-deadlock-resolution")
-                          + " or --dead-end-wait")
+    detour = getattr(args, "detour", False)
+    for flag, on in (("--dead-end-wait", wait), ("--detour", detour)):
+        if on and (baseline is not None or args.no_deadlock_resolution):
+            raise _UsageError(f"{flag} changes how blocked robots react, which needs deadlock resolution; "
+                              "drop " + ("--baseline" if baseline is not None else "--no-deadlock-resolution")
+                              + f" or {flag}")
     options = LowerOptions(deadlock_resolution=not args.no_deadlock_resolution and baseline is None)
-    compiled = compile_spec(path, options, passes=default_pipeline(baseline, obstacles or 0, dead_end_wait=wait),
+    compiled = compile_spec(path, options, passes=default_pipeline(baseline, obstacles or 0, dead_end_wait=wait,
+                                                                   detour=detour),
                             allow=_allowed(args))
     _print_diagnostics(compiled.warnings)
     return compiled
@@ -263,7 +266,7 @@ def _build_package(args, out: Path) -> tuple[dict, Path | None]:
     recovery_edges = int(result.stats.get("recovery_edges", 0))
     options = {"deadlock_resolution": not args.no_deadlock_resolution and args.baseline is None,
                "baseline": args.baseline, "robotics_init": args.robotics_init,
-               "dead_end_wait": args.dead_end_wait}
+               "dead_end_wait": args.dead_end_wait, "detour": args.detour}
     try:
         root = write_package(out, compiled.mission, revision.spec, automaton, options=options,
                              revisions=[sentence(a) for a in revision.assumptions],
@@ -689,6 +692,9 @@ def _mission_options(p: argparse.ArgumentParser, obstacles: bool = True) -> None
     p.add_argument("--dead-end-wait", action="store_true",
                    help="a robot blocked in a region with a single exit waits until it is no longer blocked "
                         "(instead of Eq. (2)'s rule, which leaves it no move there); see docs/deadlock.md")
+    p.add_argument("--detour", action="store_true",
+                   help="a robot that backs off from a deadlock into a region with another exit leaves by "
+                        "that exit instead of retrying the door it was blocked at; see docs/deadlock.md")
     _allow_option(p)
     p.add_argument("--baseline", choices=BASELINES,
                    help="build the baseline of Fig. 1a instead: no local planner, agents never share a region")

@@ -51,6 +51,11 @@ def _either(regions) -> str:
     return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
 
 
+def _memory(s: MotionState) -> str:
+    """"nao1 has been blocked in the hall" (or backed off into it, with the detour)."""
+    return f"{s.robot} has been blocked in {place(s.region)}" + (" or has backed off into it" if s.carried else "")
+
+
 def sentence(a: Assumption) -> str:
     """One English sentence for a mined assumption."""
     again = " again" if a.kind == AGAIN else ""
@@ -58,12 +63,12 @@ def sentence(a: Assumption) -> str:
         s = a.robots[0]
         text = f"Deadlock should not occur{again} when {_motion(s)}"
         if s.remembers:
-            text += f", once {s.robot} has been blocked in {place(s.region)}"
+            text += f", once {_memory(s)}"
         return text + _context(a) + "."
     first, second = a.concerns
     text = f"{first} and {second} should not block each other{again} when " + " and ".join(
         _motion(s) for s in a.robots)
-    memories = [f"{s.robot} has been blocked in {place(s.region)}" for s in a.robots if s.remembers]
+    memories = [_memory(s) for s in a.robots if s.remembers]
     if memories:
         text += ", once " + " and ".join(memories)
     return text + _context(a) + "."

@@ -62,6 +62,9 @@ class MotionState:
     region: str
     target: str
     remembers: bool = False   # some deadlock memory of the robot is set (it was blocked here before)
+    # the spec carries memories into the region a robot backs off into (`detour`): remembering may
+    # also mean it backed off into this region (for the sentence only)
+    carried: bool = field(default=False, compare=False)
 
 
 @dataclass(frozen=True, slots=True)
@@ -159,10 +162,14 @@ def symbolic_candidates(spec: Spec, cuts, iteration: int = 0) -> list[Assumption
     m = spec.motion
     concerns = {r.blocked: (r.name,) for r in m.robots if r.blocked}
     concerns.update({p.blocked: (p.first, p.second) for p in m.pairs})
+    from .passes.add_deadlock_memory import back_name
+
     found: dict[Assumption, set[int]] = {}
+    names = {v.name for v in spec.variables}
     for cut in cuts:
         states = tuple(MotionState(name, _decode_bits(spec, m.robot(name).region, region),
-                                   _decode_bits(spec, m.robot(name).target, target), remembers)
+                                   _decode_bits(spec, m.robot(name).target, target), remembers,
+                                   remembers and back_name(name) in names)
                        for name, region, target, remembers in cut.robots)
         kind = AGAIN if any(s.remembers for s in states) else NEVER
         a = Assumption(kind, cut.input, states, concerns[cut.input], iteration=iteration)

@@ -449,6 +449,21 @@ class Controller:
         self.violations.extend(new)
         return tuple(new)
 
+    def _step_holding(self, now: Mapping[str, Any], inputs: dict[str, Any]) -> tuple[dict[str, Any], int | None]:
+        """The inputs and the successor while a deadlock input is held up. The hold is the executor's,
+        not the environment's, so the input falls when an assumption forbids it in the state reached
+        since (a `never` one names the input's value, not its rise: it would count as a violation on
+        every step it stays up) or when the strategy has no answer with it up."""
+        down = dict(inputs)
+        down[self._held[0].input] = False
+        monitor = self.package.monitor
+        if not (monitor.broken(now, inputs) and not monitor.broken(now, down)):
+            nxt = self.automaton.successor(self.state, inputs)
+            if nxt is not None:
+                return inputs, nxt
+        self._held = None
+        return down, self.automaton.successor(self.state, down)
+
     def _report(self, time: float, broken: list[Assumption], answered: bool) -> tuple[Violation, ...]:
         """Violations that begin at this step (an assumption broken again and again counts once)."""
         texts = {a.text for a in broken}
@@ -555,19 +570,9 @@ class Controller:
             self.state, stepped = first, True
         elif inputs != self.inputs or obs.time - self._last_step >= self.stutter_period - 1e-9:
             now = a.valuation(self.state)
-            if detection is None and self._held is not None and pkg.monitor.broken(now, inputs):
-                # the hold is the executor's, not the environment's: a held input that an assumption
-                # forbids in the state reached since (a `never` one names the input's value, not its
-                # rise) falls rather than count as a violation on every step it stays up
-                down = dict(inputs)
-                down[self._held[0].input] = False
-                if not pkg.monitor.broken(now, down):
-                    inputs, self._held = down, None
-            nxt = a.successor(self.state, inputs)
-            if nxt is None and detection is None and self._held is not None:
-                # the strategy has no answer with the held input up: let it fall
-                inputs[self._held[0].input] = False
-                self._held = None
+            if detection is None and self._held is not None:
+                inputs, nxt = self._step_holding(now, inputs)
+            else:
                 nxt = a.successor(self.state, inputs)
             if nxt is None and detection is not None and detection.input is not None:
                 # the strategy cannot answer this deadlock (a red transition): go on without it

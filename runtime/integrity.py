@@ -276,8 +276,8 @@ def check_manifest(doc: Any, automaton: Any, workspace: Any, workspace_sha256: s
     for key in ("passes", "revisions"):
         for i, x in enumerate(array(doc[key], key)):
             string(x, at(key, i))
-    options = obj(doc["options"], "options", (), ("deadlock_resolution", "baseline", "robotics_init", "dead_end_wait"))
-    for key in ("deadlock_resolution", "robotics_init", "dead_end_wait"):
+    options = obj(doc["options"], "options", (), ("deadlock_resolution", "baseline", "robotics_init", "dead_end_wait", "detour"))
+    for key in ("deadlock_resolution", "robotics_init", "dead_end_wait", "detour"):
         if key in options:
             boolean(options[key], at("options", key))
     if options.get("baseline") is not None:

@@ -132,20 +132,24 @@ def deadlock_specs(draw):
 
 
 @settings(max_examples=80, deadline=None)
-@given(spec=deadlock_specs(), data=st.data(), wait=st.booleans())
-def test_add_deadlock_memory_means_eqs_2_to_5(spec, data, wait):
+@given(spec=deadlock_specs(), data=st.data(), wait=st.booleans(), detour=st.booleans())
+def test_add_deadlock_memory_means_eqs_2_to_5(spec, data, wait, detour):
     """The formulas mean Eqs. (2)-(5), and with `dead_end_wait` the dead-end variant of (2): in a
-    region whose only neighbour is β, a robot remembering β stays exactly while one of its inputs is up."""
+    region whose only neighbour is β, a robot remembering β stays exactly while one of its inputs is up;
+    with `detour` a robot remembering a blocked transition α → β that moves into a third region γ with
+    another exit remembers, in γ, the slot pointing back at α."""
     from rmc.compiler.passes.add_deadlock_memory import AddDeadlockMemory
 
-    out, inverse = AddDeadlockMemory(dead_end_wait=wait).apply(spec)
+    out, inverse = AddDeadlockMemory(dead_end_wait=wait, detour=detour).apply(spec)
     assert validate(out) == [] and out.passes[-1] == "add-deadlock-memory"
     if not spec.motion.deadlock_inputs:   # nothing can block: the pass changes nothing
         assert out.variables == spec.variables and out.formula_count() == spec.formula_count()
         return
     m = out.motion
     d = max(len(ns) for _, ns in m.adjacency)
-    assert all(len(r.memory) == d for r in m.robots) and set(inverse.hidden) == {y for r in m.robots for y in r.memory}
+    assert all(len(r.memory) == d for r in m.robots)
+    assert set(inverse.hidden) == {y for r in m.robots for y in r.memory} | (
+        {f"{r.name}.memory.back" for r in m.robots} if detour else set())
     added = lambda section: [f for f in out.section(section) if f.provenance.origin == "add-deadlock-memory"]
 
     def value(v: Variable):
@@ -165,10 +169,27 @@ def test_add_deadlock_memory_means_eqs_2_to_5(spec, data, wait):
         here = now[r.region]
         return m.slots(here).index(now[r.target]) if stays(r) and now[r.target] in m.slots(here) else None
 
+    def carried(r):   # the slot of the new region that a detour sets, or None
+        here, there = now[r.region], then[r.region]
+        back = m.slots(here)
+        if not detour or now[f"{r.name}.memory.back"] or there == here or there not in back or len(m.slots(there)) <= 2:
+            return None
+        if any(now[r.memory[k]] and back[k] != there for k in range(1, len(back))):
+            return m.slots(there).index(here)
+        return None
+
     expected = True
     for r in m.robots:
         here_next = then[r.region]
         slots = m.slots(here_next)
+        carry = carried(r)
+        if carry is not None and not then[r.memory[carry]]:
+            expected = False                                        # detour: carried into the new region
+        if detour:
+            b = f"{r.name}.memory.back"
+            if (carry is not None and not then[b]) or (now[b] and stays(r) != then[b]) or (
+                    not now[b] and carry is None and then[b]):
+                expected = False                                    # detour: marked carried, held while it stays
         for k, y in enumerate(r.memory):
             if then[y] and k >= len(slots):
                 expected = False                                    # slot unused in this region
@@ -181,9 +202,9 @@ def test_add_deadlock_memory_means_eqs_2_to_5(spec, data, wait):
                 expected = False                                    # (2)
             if then[y] and dead_end and any(up) != (then[r.target] == here_next):
                 expected = False                                    # (2), dead-end variant
-            if now[y] and stays(r) != then[y]:
+            if now[y] and stays(r) != then[y] and not (k == carry and then[y]):
                 expected = False                                    # (3) held, cleared on leaving
-            if not now[y] and not any(edges) and then[y]:
+            if not now[y] and not any(edges) and then[y] and k != carry:
                 expected = False                                    # (5)
         if r.blocked and rises(r.blocked) and stuck_slot(r) is not None and not then[r.memory[stuck_slot(r)]]:
             expected = False                                        # (3) set
@@ -203,7 +224,9 @@ def test_add_deadlock_memory_means_eqs_2_to_5(spec, data, wait):
         for p in m.pairs)
     assert env_ok == env_expected
     assert [f.expr for f in added("env_liveness")] == [Not(Var(x)) for x in inputs]
-    assert [f.expr for f in added("sys_init")] == [Not(Var(y)) for r in m.robots for y in r.memory]
+    backs = [f"{r.name}.memory.back" for r in m.robots] if detour else []
+    assert [f.expr for f in added("sys_init")] == [Not(Var(y)) for r in m.robots for y in r.memory] + [
+        Not(Var(b)) for b in backs]
 
 
 @pytest.mark.parametrize("wait", [False, True])
@@ -231,3 +254,42 @@ def test_dead_end_wait_lets_a_blocked_robot_wait_only_while_it_is_blocked(wait):
     waiting = {"r.target": "a", "r.blocked": True, "r.memory.1": True}
     for target in regions:   # the input falls while it still remembers: it must head out again
         assert allowed(waiting, {"r.target": target, "r.blocked": False, "r.memory.1": True}) == (wait and target == "b")
+
+
+@pytest.mark.parametrize("detour", [False, True])
+def test_detour_carries_the_memory_into_the_region_a_robot_backs_off_into(detour):
+    """Example 1's shape: G1 and G2 joined by a passage and, around, by the north. Blocked in the
+    passage toward G2, the robot backs off into G1. With the paper's rule it forgets there (and the
+    shortest way sends it straight back into the passage); with `detour` it remembers, in G1, the
+    slot pointing back at the passage, so it must leave G1 by the north, and forgets once it has
+    (a carried memory is not carried again: it would send the robot on out of G2)."""
+    from rmc.compiler.passes.add_deadlock_memory import AddDeadlockMemory
+
+    regions = ("G1", "G2", "north", "passage")
+    adjacency = (("G1", ("G1", "north", "passage")), ("G2", ("G2", "north", "passage")),
+                 ("north", ("G1", "G2", "north")), ("passage", ("G1", "G2", "passage")))
+    r = RobotMotion("r", "r.region", "r.target", "r.blocked")
+    spec = Spec("example1", (Variable("r.region", ENV, regions), Variable("r.blocked", ENV),
+                             Variable("r.target", SYS, regions)),
+                motion=Motion((r,), (), regions, adjacency))
+    out, _ = AddDeadlockMemory(detour=detour).apply(EncodeMotion().apply(spec)[0])
+    m = out.motion
+    rules = [f.expr for f in out.sys_safety if f.provenance.origin == "add-deadlock-memory"]
+    memory = out.motion.robots[0].memory
+
+    def state(region, target, *slots_of, back=False):
+        s = {"r.region": region, "r.target": target, "r.blocked": False, "r.memory.back": back}
+        return s | {y: False for y in memory} | {memory[m.slots(region).index(x)]: True for x in slots_of}
+
+    def allowed(now: dict, then: dict) -> bool:
+        return all(evaluate(e, now, then) for e in rules)
+
+    backing = state("passage", "G1", "G2")         # remembers G2 from the passage, heads back to G1
+    assert allowed(backing, state("G1", "north", "passage", back=detour)) == detour
+    assert allowed(backing, state("G1", "north")) == (not detour)
+    remembering = state("G1", "north", "passage", back=detour)
+    for target in m.slots("G1"):                  # remembering it, the robot may head only for the north
+        assert allowed(remembering, state("G1", target, "passage", back=detour)) == (target == "north")
+    assert allowed(remembering, state("north", "G2"))
+    assert not allowed(remembering, state("north", "G2", "G1"))
+    assert allowed(remembering, state("north", "G2", back=True)) == (not detour)     # b is cleared, if any

@@ -84,9 +84,10 @@ def test_dead_end_wait_frees_the_rooms_of_the_corridor(capsys):
     assert code == 0 and json.loads(out)["revisions"] == len(r.assumptions)
 
 
-def test_dead_end_wait_needs_deadlock_resolution(capsys):
-    code, _out, err = run(capsys, "check", CORRIDOR / "corridor.rml", "--dead-end-wait", "--no-deadlock-resolution")
-    assert code == 1 and "--dead-end-wait" in err
+@pytest.mark.parametrize("flag", ["--dead-end-wait", "--detour"])
+def test_the_encoding_variants_need_deadlock_resolution(capsys, flag):
+    code, _out, err = run(capsys, "check", CORRIDOR / "corridor.rml", flag, "--no-deadlock-resolution")
+    assert code == 1 and flag in err and "Traceback" not in err
 
 
 def test_corridor_without_dynamic_obstacles_needs_nothing():

@@ -153,17 +153,52 @@ def test_animation_gif_and_a_clear_error_for_mp4_without_ffmpeg(packages, tmp_pa
             animate(run, tmp_path / "run.mp4")
 
 
-def test_a_held_deadlock_input_is_not_counted_as_a_violation_on_every_step(tmp_path):
-    """Example1 with a blocker in the passage (Fig. 1c of bench/paper.py), seed 2: a robot is blocked
-    14 times. An answered input is held up for the sensing hold; after the strategy has turned the
-    robot round in the passage, a `never` assumption forbids that input's value there, and the held
-    input used to break it on each step (27 violations for 14 deadlocks). It now falls instead: each
-    deadlock breaks an assumption at most once."""
+@pytest.fixture(scope="module")
+def example1_with_obstacles(tmp_path_factory):
+    """Example1 with `dynamic obstacles` (Fig. 1c of bench/paper.py), compiled with Eq. (2) and with
+    the detour: the two packages by option."""
+    src = tmp_path_factory.mktemp("example1")
     for f in (EXAMPLES / "example1").iterdir():
         text = f.read_text() + ("dynamic obstacles\n" if f.suffix == ".rml" else "")
-        (tmp_path / f.name).write_text(text)
-    with contextlib.redirect_stdout(io.StringIO()):
-        assert main(["compile", str(tmp_path / "example1.rml"), "-o", str(tmp_path / "out"), "--json"]) == 0
-    m = simulate(tmp_path / "out" / "example1_controller", seed=2, duration=120.0, obstacles=1, kind="blocker").metrics
+        (src / f.name).write_text(text)
+    built = {}
+    for name, flags in (("eq2", []), ("detour", ["--detour"])):
+        with contextlib.redirect_stdout(io.StringIO()):
+            assert main(["compile", str(src / "example1.rml"), "-o", str(src / name), "--json", *flags]) == 0
+        built[name] = src / name / "example1_controller"
+    return built
+
+
+def test_a_held_deadlock_input_is_not_counted_as_a_violation_on_every_step(example1_with_obstacles):
+    """Example1 with a blocker in the passage, seed 2: a robot is blocked again and again. An answered
+    input is held up for the sensing hold; after the strategy has turned the robot round in the
+    passage, a `never` assumption forbids that input's value there, and the held input used to break
+    it on each step (27 violations for 14 deadlocks). It now falls instead: each deadlock breaks an
+    assumption at most once."""
+    m = simulate(example1_with_obstacles["eq2"], seed=2, duration=120.0, obstacles=1, kind="blocker").metrics
     assert m["deadlocks"] >= 5 and m["collisions"] == 0
     assert m["assumption_violations"] <= m["deadlocks"], m
+
+
+def test_going_round_an_obstacle_along_a_boundary_does_not_carry_a_robot_into_a_third_region(
+        example1_with_obstacles):
+    """Example1 with the detour, a blocker, seed 0: blue heads from G1 through the north west toward
+    the north east and meets the blocker just inside the north west; avoiding it along the boundary
+    its centre used to dip back into G1 (free space to its shape, which overlaps G1): the strategy's
+    assumption that a robot ends where it is or where it is sent broke 21 times and blue patrolled
+    nothing. The planner now keeps its reference off regions it overlaps but is not sent to."""
+    r = simulate(example1_with_obstacles["detour"], seed=0, duration=60.0, obstacles=1, kind="blocker")
+    m = r.metrics
+    assert m["collisions"] == 0 and m["static_collisions"] == 0
+    assert m["assumption_violations"] <= m["deadlocks"], (m, r.violations[:3])
+
+
+def test_the_detour_package_records_its_option_and_says_what_its_memories_mean(example1_with_obstacles):
+    """With the detour a memory in G1 may have been carried there (blue backed off into G1 after being
+    blocked in the passage): its `again` sentences say so; the paper's encoding never does."""
+    manifests = {name: json.loads((pkg / "example1_controller" / "data" / "manifest.json").read_text())
+                 for name, pkg in example1_with_obstacles.items()}
+    assert manifests["detour"]["options"]["detour"] is True and manifests["eq2"]["options"]["detour"] is False
+    backed = [t for t in manifests["detour"]["revisions"] if "or has backed off into it" in t]
+    assert backed and all(" again " in t for t in backed)
+    assert not any("backed off" in t for t in manifests["eq2"]["revisions"])

@@ -61,15 +61,15 @@ BASELINES = ("separation",)
 
 
 def default_pipeline(baseline: str | None = None, obstacles: int = 0, *,
-                     dead_end_wait: bool = False) -> tuple[Pass, ...]:
+                     dead_end_wait: bool = False, detour: bool = False) -> tuple[Pass, ...]:
     """`encode-motion` then `add-deadlock-memory` (with its dead-end variant of Eq. (2) when
-    `dead_end_wait`); with `baseline="separation"`, `encode-motion` then `separate` with `obstacles`
+    `dead_end_wait`, its memory carried into the region a robot backs off into when `detour`); with `baseline="separation"`, `encode-motion` then `separate` with `obstacles`
     modelled dynamic obstacles (Fig. 1a; lower without deadlock inputs)."""
     from .add_deadlock_memory import AddDeadlockMemory
     from .encode_motion import EncodeMotion
 
     if baseline is None:
-        return (EncodeMotion(), AddDeadlockMemory(dead_end_wait=dead_end_wait))
+        return (EncodeMotion(), AddDeadlockMemory(dead_end_wait=dead_end_wait, detour=detour))
     assert baseline in BASELINES, baseline
     from .separate import Separate
 

@@ -15,6 +15,15 @@ stay^i_α = π^i_α ∧ ○π^i_α and ψ^i_αβ = stay^i_α ∧ π^i_act,β:
        into α while it is blocked and heads out again once no input is up;
 - (3)  □(θ^i ∧ ψ^i_αβ ⇒ ○y^i_k)   set on a rising edge;   □(y^i_k ⇒ (stay^i ⇔ ○y^i_k))   held while
        the robot stays in α, cleared when it leaves;
+- detour (an option, not the paper's): a robot that remembers being blocked in α toward β ≠ α and
+       moves into a third region γ with an exit other than α carries the memory there, as slot j of γ
+       (the one that points back at α), and marks it carried with one more output b^i (`R.memory.back`):
+       □(π^i_α ∧ ¬b^i ∧ y^i_k ∧ ○π^i_γ ⇒ ○y^i_j ∧ ○b^i). By (2) it then leaves γ at once and not back
+       into α: it goes around instead of retrying the door where it was blocked as soon as it has
+       backed off (with the paper's rule the memory is gone in γ, and a strategy that goes the
+       shortest way sends it straight back). A carried memory is not carried again (b^i), so the
+       detour ends one region on; b^i holds while the robot stays and is set only by a carry. The
+       hold of (3) and the rule (5) let the carried memory through;
 - (4)  □(θ^ij ⇒ ∨_{t∈{i,j}} ∧_{α,β} (ψ^t_αβ ⇒ ○y^t_k))     at least one of the two robots remembers;
 - (5)  □(¬y^i_k ∧ ¬θ^i ∧ ∧_j ¬θ^ij ⇒ ¬○y^i_k)               memories are set on rising edges only;
 - sys init: every memory false (the lowering makes every x false initially).
@@ -77,11 +86,43 @@ def remembers(m: Motion, robot: RobotMotion) -> Expr:
                 for alpha, beta, k in blocked_transitions(m, robot))
 
 
+def detours(m: Motion, robot: RobotMotion) -> list[tuple[str, int, str, int]]:
+    """Every (α, k, γ, j) of the detour: the robot remembers in α being blocked toward β (slot k,
+    β ≠ α) and moves into γ, a third region with an exit other than α; α is slot j of γ."""
+    out = []
+    for alpha in m.regions:
+        slots = m.slots(alpha)
+        for k, beta in enumerate(slots):
+            if k == 0:
+                continue
+            for gamma in slots[1:]:
+                there = m.slots(gamma)
+                if gamma != beta and len(there) > 2:
+                    out.append((alpha, k, gamma, there.index(alpha)))
+    return out
+
+
+def back_name(robot: str) -> str:
+    """b^i of the detour: the robot's memory was carried into the region it is in."""
+    return f"{robot}.memory.back"
+
+
+def carries(m: Motion, robot: RobotMotion) -> dict[int, Expr]:
+    """Per memory slot j: when the robot's move carries a memory into it (π_α ∧ ¬b ∧ y_k ∧ ○π_γ)."""
+    moves: dict[int, list[Expr]] = {}
+    for alpha, k, gamma, j in detours(m, robot):
+        moves.setdefault(j, []).append(And((Eq(robot.region, alpha), Not(Var(back_name(robot.name))),
+                                            Var(robot.memory[k]), Next(Eq(robot.region, gamma)))))
+    return {j: disj(es) for j, es in sorted(moves.items())}
+
+
 @dataclass(frozen=True, slots=True)
 class AddDeadlockMemory:
-    """`dead_end_wait`: the variant of Eq. (2) in regions with a single exit (see the module text)."""
+    """`dead_end_wait`: the variant of Eq. (2) in regions with a single exit; `detour`: the memory
+    carried into the region a robot backs off into (see the module text)."""
 
     dead_end_wait: bool = False
+    detour: bool = False
     name: str = NAME
 
     def apply(self, spec: Spec) -> tuple[Spec, Inverse]:
@@ -92,6 +133,7 @@ class AddDeadlockMemory:
         robots = tuple(replace(r, memory=memory_names(r.name, d)) for r in m.robots)
         m = replace(m, robots=robots)
         new_vars = [Variable(y, SYS) for r in robots for y in r.memory]
+        new_vars += [Variable(back_name(r.name), SYS) for r in robots] if self.detour else []
 
         def prov(note: str) -> Provenance:
             return Provenance(None, self.name, note)
@@ -100,8 +142,7 @@ class AddDeadlockMemory:
         env_safety: list[Formula] = []
         env_liveness: list[Formula] = []
         sys_safety: list[Formula] = []
-        sys_init = [Formula(Not(Var(y)), prov("no deadlock remembered initially (Sect. 4.1)"))
-                    for r in robots for y in r.memory]
+        sys_init = [Formula(Not(Var(v.name)), prov("no deadlock remembered initially (Sect. 4.1)")) for v in new_vars]
 
         for r in robots:
             for alpha in m.regions:
@@ -135,9 +176,29 @@ class AddDeadlockMemory:
                         Implies(And((rising(r.blocked), Eq(r.region, alpha), Next(Eq(r.region, alpha)),
                                      Eq(r.target, beta))), Next(Var(r.memory[k]))),
                         prov(f"{r.name} remembers being blocked in {alpha} toward {beta} (Eq. 3)")))
-            for y in r.memory:
-                sys_safety.append(Formula(Implies(Var(y), Iff(stay(m, r), Next(Var(y)))),
-                                          prov(f"{y} holds while {r.name} stays, clears when it leaves (Eq. 3)")))
+            carried = carries(m, r) if self.detour else {}
+            for j, y in enumerate(r.memory):
+                if j in carried:
+                    sys_safety.append(Formula(Implies(Var(y), conj((Implies(stay(m, r), Next(Var(y))),
+                                                                   Implies(Not(disj((stay(m, r), carried[j]))),
+                                                                           Not(Next(Var(y))))))),
+                                              prov(f"{y} holds while {r.name} stays, clears when it leaves "
+                                                   "unless carried (Eq. 3, detour)")))
+                else:
+                    sys_safety.append(Formula(Implies(Var(y), Iff(stay(m, r), Next(Var(y)))),
+                                              prov(f"{y} holds while {r.name} stays, clears when it leaves (Eq. 3)")))
+            if self.detour:
+                b = back_name(r.name)
+                for alpha, k, gamma, j in detours(m, r):
+                    sys_safety.append(Formula(
+                        Implies(And((Eq(r.region, alpha), Not(Var(b)), Var(r.memory[k]), Next(Eq(r.region, gamma)))),
+                                And((Next(Var(r.memory[j])), Next(Var(b))))),
+                        prov(f"{r.name} backing off from {alpha} into {gamma} takes another exit of {gamma} "
+                             "(detour)")))
+                sys_safety.append(Formula(Implies(Var(b), Iff(stay(m, r), Next(Var(b)))),
+                                          prov(f"{b} holds while {r.name} stays, clears when it leaves (detour)")))
+                sys_safety.append(Formula(Implies(And((Not(Var(b)), Not(disj(carried.values())))), Not(Next(Var(b)))),
+                                          prov(f"{b} is set only when {r.name} backs off (detour)")))
 
         for p in m.pairs:
             a, b = m.robot(p.first), m.robot(p.second)
@@ -147,10 +208,13 @@ class AddDeadlockMemory:
 
         for r in robots:
             edges = [rising(x) for x in inputs[r.name]]
-            for y in r.memory:
+            carried = carries(m, r) if self.detour else {}
+            for j, y in enumerate(r.memory):
+                unless = [Not(carried[j])] if j in carried else []
                 sys_safety.append(Formula(
-                    Implies(conj([Not(Var(y))] + [Not(e) for e in edges]), Not(Next(Var(y)))),
-                    prov(f"{y} is set only when {r.name} becomes blocked (Eq. 5)")))
+                    Implies(conj([Not(Var(y))] + [Not(e) for e in edges] + unless), Not(Next(Var(y)))),
+                    prov(f"{y} is set only when {r.name} becomes blocked" + (" or backs off" if unless else "")
+                         + " (Eq. 5)")))
 
         for p in m.pairs:
             a, b = m.robot(p.first), m.robot(p.second)
