@@ -28,7 +28,9 @@ VARIANTS = {
     "separation": ["--baseline", "separation"],
     "no resolution": ["--no-deadlock-resolution"],
     "integrated": [],
+    "integrated, detour": ["--detour"],
 }
+LETTERS = "abcd"   # the panels of Fig. 1, one per variant
 
 
 # The house of Fig. 3a has doors; the bundled map leaves the region boundaries open. Sect. 7.1 runs on
@@ -103,7 +105,13 @@ def experiment(mission: Path, variants: dict[str, list[str]], options: dict, see
 def totals(runs: list[dict]) -> dict:
     m = [r["metrics"] for r in runs]
     events = [e for r in runs for e in r["events"]]
+    from rmc.runtime.simulator import SimulationSettings
+
+    window = SimulationSettings().resolve_window
+    cut_short = sum(1 for r in runs for e in r["events"]
+                    if not e["resolved"] and e["time"] + window > r["metrics"]["duration"] + 1e-9)
     return {
+        "cut_short": cut_short,
         "runs": len(m),
         "collisions": sum(x["collisions"] for x in m),
         "static_collisions": sum(x["static_collisions"] for x in m),
@@ -141,13 +149,14 @@ def figure(panels: list[tuple[str, int, dict, str]], path: Path, three_d: bool =
 def _row(name: str, t: dict) -> str:
     clearance = "-" if t["min_clearance"] is None else f"{t['min_clearance']:.3f}"
     return (f"| {name} | {t['runs']} | {t['collisions']} | {t['static_collisions']} | {clearance} | {t['deadlocks']} | "
-            f"{t['resolved']} | {t['answered']} | {t['unanswered_with_input']} | {t['without_input']} | "
-            f"{t['violations']} | {t['goals']} | {t['goals'] / t['robot_hours']:.1f} |")
+            f"{t['resolved']} | {t['cut_short']} | {t['answered']} | {t['unanswered_with_input']} | "
+            f"{t['without_input']} | {t['violations']} | {t['goals']} | {t['goals'] / t['robot_hours']:.1f} |")
 
 
 HEADER = ("| variant | runs | collisions | static collisions | min clearance (m) | deadlocks | resolved | "
-          "answered | unanswered (red) | no input | assumption violations | goals reached | goals per robot-hour |\n"
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "unresolved, run over first | answered | unanswered (red) | no input | assumption violations | "
+          "goals reached | goals per robot-hour |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 
 def _ratio(a: int, b: int) -> str:
@@ -183,14 +192,14 @@ def main(argv=None) -> int:
     started = time.perf_counter()
     report: list[str] = []
 
-    # ---- Fig. 1: example 1 three ways
+    # ---- Fig. 1: example 1 four ways
     # with a person who may stand in the passage (`dynamic obstacles`), as a blocker in the runs
     e1 = variant("example1", build, mission_extra="dynamic obstacles\n")
     e1_options = {"duration": 120.0 * scale, "obstacles": 1, "kind": "blocker"}
     e1_compiled, e1_pkgs, e1_runs = experiment(e1, VARIANTS, e1_options, seeds, build, args.jobs)
     stuck = first_seed(e1_runs["no resolution"], seeds, lambda r: any(not e["resolved"] for e in r["events"]),
                        "an unresolved deadlock without resolution (Fig. 1b)", args.quick)
-    figure([(e1_pkgs[n], stuck, e1_options, f"({c}) {n}, seed {stuck}") for c, n in zip("abc", VARIANTS)],
+    figure([(e1_pkgs[n], stuck, e1_options, f"({c}) {n}, seed {stuck}") for c, n in zip(LETTERS, VARIANTS)],
            figures / "fig1.png")
 
     # ---- Sect. 7.1: garbage collection, 2 dynamic obstacles
@@ -215,7 +224,8 @@ def main(argv=None) -> int:
     # ---- Sect. 7.3: quadrotors, one dynamic obstacle that blocks the opening
     qd = EXAMPLES / "quadrotors" / "quadrotors.rml"
     qd_options = {"duration": 90.0 * scale, "obstacles": 1, "kind": "blocker"}
-    qd_variants = {"no resolution": ["--no-deadlock-resolution"], "integrated": []}   # no dead end there
+    qd_variants = {"no resolution": ["--no-deadlock-resolution"], "integrated": [],   # no dead end there
+                   "integrated, detour": ["--detour"]}
     qd_compiled, qd_pkgs, qd_runs = experiment(qd, qd_variants, qd_options, seeds, build, args.jobs)
     q_seed = first_seed(qd_runs["integrated"], seeds, lambda r: any(e["resolved"] for e in r["events"]),
                         "a resolved deadlock of the quadrotors (Sect. 7.3)", args.quick)
@@ -243,7 +253,8 @@ def main(argv=None) -> int:
       "assumptions promise it does not happen there (red transitions of Fig. 3a). **No input**: the "
       "compiled mission has no deadlock input for it (compiled without deadlock resolution, or a singleton "
       "deadlock in a mission without `dynamic obstacles`). **Resolved**: within 60 s a robot of the deadlock "
-      "entered the region the strategy sent it to, other than the one it was stuck in.")
+      "entered the region the strategy sent it to, other than the one it was stuck in. **Unresolved, run over "
+      "first**: not resolved, sensed less than 60 s before the run ended (the window was cut short).")
     w("- **Goals reached**: system liveness goals met, counted when the strategy's goal index advances.")
     w("- **Obstacle models** (`rmc.runtime.simulator`): *cooperative* obstacles walk random routes through the "
       "map's doorways, planned with the same local planner as the robots (reciprocal avoidance), as in the "
@@ -251,14 +262,15 @@ def main(argv=None) -> int:
       "more neighbours), stand there 40 s, then walk on at constant velocity. Obstacles move at 60% of the "
       "slowest robot's top speed and are reported to the controller with a 0.1 m sensing margin.\n")
 
-    w("## Fig. 1: Example 1 three ways\n")
+    w("## Fig. 1: Example 1 four ways\n")
     w("Two holonomic robots swap G1 and G2 (`examples/example1` with `dynamic obstacles` added), and one "
       f"blocker that walks to the passage and stands there 40 s; {e1_options['duration']:g} s per run. "
       "(a) the separation baseline of Fig. 1a (no two agents in one region; obstacles not modelled), "
-      "(b) the local planner without deadlock resolution (Fig. 1b), (c) integrated (Fig. 1c).\n")
+      "(b) the local planner without deadlock resolution (Fig. 1b), (c) integrated (Fig. 1c), (d) integrated with "
+      "the detour (`--detour`, docs/deadlock.md: a robot that backs off into a region leaves it by another exit).\n")
     w(HEADER)
     for name in VARIANTS:
-        w(_row(f"({'abc'[list(VARIANTS).index(name)]}) {name}", totals(e1_runs[name])))
+        w(_row(f"({LETTERS[list(VARIANTS).index(name)]}) {name}", totals(e1_runs[name])))
     w("")
     w("| variant | strategy states | transitions | memory propositions | compile s |\n|---|---|---|---|---|")
     for name, s in e1_compiled.items():
@@ -329,13 +341,17 @@ def main(argv=None) -> int:
         w(f"| {name} | {s['strategy_states']:,} | {s['memory_propositions']} | {len(s['revisions'])} | "
           f"{s['process_seconds']} |")
     w(f"\n![Fig. 4](figures/fig4.png)\n\nSeed {q_seed}.\n")
-    qt = totals(qd_runs["integrated"])
+    qt, qdt = totals(qd_runs["integrated"]), totals(qd_runs["integrated, detour"])
     w(f"With resolution {qt['resolved']} of {qt['deadlocks']} deadlocks were resolved, {qt['answered']} answered by "
-      f"the strategy and {qt['unanswered_with_input']} on red transitions. Which transitions are red is the "
+      f"the strategy and {qt['unanswered_with_input']} on red transitions; with the detour {qdt['resolved']} of "
+      f"{qdt['deadlocks']}, {qdt['unanswered_with_input']} on red transitions. Which transitions are red is the "
       "revision's choice: a blocker standing in the opening meets a quadrotor on a red transition where the "
       "mined assumptions forbid that deadlock, and the paper's run (the blocked robot takes the stairs "
       "instead) happens only where it is allowed. The mined assumptions:\n")
     for text in qd_compiled["integrated"]["revisions"]:
+        w(f"- {text['text']}")
+    w("\nWith the detour:\n")
+    for text in qd_compiled["integrated, detour"]["revisions"]:
         w(f"- {text['text']}")
     w("")
     out.write_text("\n".join(report) + "\n", encoding="utf-8")

@@ -666,13 +666,16 @@ class Controller:
         return self.blocked.pieces(sorted(allowed), p - ext, p + ext)
 
     def _away(self, planner: LocalPlanner, p: np.ndarray, region: str, target: str) -> list[np.ndarray]:
-        """For each region the robot's dilated shape overlaps that it is neither in nor sent to: the
-        unit vector away from it (minus the gradient of its signed distance at p). The planner keeps
-        n·u ≥ 0: free space for the shape, not a way in, so that avoiding an agent along a boundary
-        does not carry the robot's centre into a third region (a move the strategy's environment
-        assumptions rule out: from α toward β the robot ends in α or β)."""
+        """For each region that the robot is neither in nor sent to and that its centre could reach
+        within a step (closer than ε plus one step at top speed): the unit vector away from it (minus
+        the gradient of its signed distance at p). The planner keeps n·u ≥ 0, so that avoiding an
+        agent along a boundary does not carry the robot's centre into a third region (a move the
+        strategy's environment assumptions rule out: from α toward β the robot ends in α or β). Only
+        regions that near: a robot whose shape merely overlaps one (a quadrotor under the floor above)
+        must stay free to move along it."""
+        near = planner.settings.epsilon + planner.model.max_speed * planner.settings.dt
         out = []
-        for name in sorted(self._touched(p, _reach(planner, p)) - {region, target}):
+        for name in sorted(self._touched(p, near) - {region, target}):
             shape = self.workspace.region(name).shape
             h = 1e-4
             steps = np.vstack([np.eye(p.size), -np.eye(p.size)]) * h
