@@ -153,8 +153,9 @@ class LocalPlanner:
              away: Sequence[np.ndarray] = ()) -> Command:
         """One planning step toward `goal`. `static` replaces the map's static obstacles for this step
         (the executor passes the space outside the regions the robot may be in, `navigable`); `away`
-        unit vectors n with n·u ≥ 0 (the executor passes one per region the robot overlaps but is
-        neither in nor sent to: it may stay over it, not go deeper)."""
+        unit vectors n with n·u ≥ 0 (the executor passes one per region the robot's centre is close to
+        but is neither in nor sent to: it may move along it, not into it), dropped when they make
+        Eq. (7) infeasible."""
         s = self.settings
         static_obstacles = self.obstacles if static is None else list(static)
         m = self.model
