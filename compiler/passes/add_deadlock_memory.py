@@ -139,6 +139,7 @@ class AddDeadlockMemory:
             return Provenance(None, self.name, note)
 
         inputs = {r.name: m.inputs_of(r.name) for r in robots}
+        carries_of = {r.name: carries(m, r) if self.detour else {} for r in robots}
         env_safety: list[Formula] = []
         env_liveness: list[Formula] = []
         sys_safety: list[Formula] = []
@@ -176,7 +177,7 @@ class AddDeadlockMemory:
                         Implies(And((rising(r.blocked), Eq(r.region, alpha), Next(Eq(r.region, alpha)),
                                      Eq(r.target, beta))), Next(Var(r.memory[k]))),
                         prov(f"{r.name} remembers being blocked in {alpha} toward {beta} (Eq. 3)")))
-            carried = carries(m, r) if self.detour else {}
+            carried = carries_of[r.name]
             for j, y in enumerate(r.memory):
                 if j in carried:
                     sys_safety.append(Formula(Implies(Var(y), conj((Implies(stay(m, r), Next(Var(y))),
@@ -208,7 +209,7 @@ class AddDeadlockMemory:
 
         for r in robots:
             edges = [rising(x) for x in inputs[r.name]]
-            carried = carries(m, r) if self.detour else {}
+            carried = carries_of[r.name]
             for j, y in enumerate(r.memory):
                 unless = [Not(carried[j])] if j in carried else []
                 sys_safety.append(Formula(
