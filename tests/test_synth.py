@@ -477,6 +477,62 @@ def test_random_enumeration_specs_agree_with_explicit_solver(s, robotics):
     solve_and_check(s, robotics)
 
 
+def _textbook_env_levels(game: Game, start):
+    """The environment's dual fixpoint of `counter` iterated as written: every νY from `start`,
+    every μX from false and to its fixpoint, levels until Z stops growing."""
+    bdd, prime = game.bdd, game.prime
+    ecpre = lambda T: ~game.env_forall(game.sys_step(~T))
+    levels, Z = [], bdd.false
+    while True:
+        Ys, Xs = [], []
+        for G in game.sys_goals:
+            Y = start
+            while True:
+                live = (~G | prime(Z)) & prime(Y)
+                rows, Y_new = [], Y
+                for A in game.env_goals:
+                    rings = [bdd.false]
+                    while (nxt := ecpre(live & (A | prime(rings[-1])))) != rings[-1]:
+                        rings.append(nxt)
+                    rows.append(rings)
+                    Y_new &= rings[-1]
+                if Y_new == Y:
+                    break
+                Y = Y_new
+            Ys.append(Y)
+            Xs.append(rows)
+        Z_next = Z
+        for Y in Ys:
+            Z_next |= Y
+        if Z_next == Z:
+            return Z, levels
+        levels.append((Z, Ys, Xs))
+        Z = Z_next
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_specs(), st.booleans())
+def test_the_environments_levels_are_those_of_the_textbook_iteration(s, complete):
+    """`counter.env_solve` (νY started at the environment's safety fixpoint, μX stopped once it
+    covers Y, no level after Z reaches `start`) gives the textbook's winning region, the same levels
+    and the same Y per level, and rings that are a prefix of the textbook's ending at a cover of Y."""
+    from rmc.compiler.synth.counter import env_solve
+
+    game = Game.build(encode_spec(s))
+    solution = solve(game, stop_early=False)
+    start = ~solution.Z if complete else game.bdd.true
+    W, levels = env_solve(game, start)
+    W_ref, ref = _textbook_env_levels(game, start)
+    assert W == W_ref
+    assert len(levels) == len(ref)
+    for level, (below, Ys, Xs) in zip(levels, ref):
+        assert level.below == below and level.Y == Ys
+        for j, Y in enumerate(Ys):
+            for rings, textbook in zip(level.X[j], Xs[j]):
+                assert rings == textbook[:len(rings)]
+                assert (Y & ~rings[-1]) == game.bdd.false
+
+
 def test_size_limits_raise_before_listing():
     from rmc.compiler.synth import MachineTooLarge, synthesize as solve
 

@@ -31,7 +31,8 @@ from .machine import COUNTERSTRATEGY, MAX_EDGES, MAX_STATES, Machine, MachineToo
 @dataclass
 class EnvLevel:
     """Level k+1 of the environment's μZ: per system goal j, Y[j] = Y_j(Z_k) and, per environment
-    goal i, the rings X[j][i] (X[j][i][0] = ∅, increasing, the last one equal to Y[j]).
+    goal i, the rings X[j][i] (X[j][i][0] = ∅, increasing, the last one the first to contain Y[j]:
+    rings beyond it rank no state of Y[j]).
 
     `steps[j][i][r]` (r ≥ 1) is ∃y'. ρs ∧ ¬((¬G_j ∨ Z_k') ∧ Y[j]' ∧ (A_i ∨ X[j][i][r-1]')) over
     (x, y, x'): the inputs after which some answer leaves the target of ring r, so ring r is
@@ -46,7 +47,10 @@ class EnvLevel:
 def env_solve(game: Game, start: Function) -> tuple[Function, list[EnvLevel]]:
     """The environment's winning region W (the dual fixpoint above) and its levels.
 
-    `start` must contain W (the complement of the system's Z, or true)."""
+    `start` must contain W (the complement of the system's Z, or true). Three shortcuts, each
+    leaving W, the levels and every Y_j as the textbook iteration has them: νY starts at the
+    environment's safety fixpoint (`_keep_unmet`), μX stops at the first ring that contains Y, and
+    no level is computed once Z reaches `start`."""
     bdd = game.bdd
     prime = game.prime
     not_G = [~g for g in game.sys_goals]
@@ -58,7 +62,7 @@ def env_solve(game: Game, start: Function) -> tuple[Function, list[EnvLevel]]:
         Ys, Xs, Ss = [], [], []
         for j, nG in enumerate(not_G):
             escape = nG | Zp
-            Y = start
+            Y = _keep_unmet(game, escape, start)
             while True:
                 live = escape & prime(Y)
                 # ecpre(live ∧ (A ∨ X')) = ¬∀x'(ρe ⇒ ∃y'. ρs ∧ (¬live ∨ (¬A ∧ ¬X'))), and ∃y'
@@ -78,6 +82,9 @@ def env_solve(game: Game, start: Function) -> tuple[Function, list[EnvLevel]]:
                         X = X_next
                         rings.append(X)
                         steps.append(step)
+                        if (Y & ~X) == bdd.false:
+                            # rings beyond Y rank no state of Y, and X ∧ Y is Y either way
+                            break
                     rings_j.append(rings)
                     steps_j.append(steps)
                     Y_new = Y_new & X
@@ -92,6 +99,22 @@ def env_solve(game: Game, start: Function) -> tuple[Function, list[EnvLevel]]:
             return Z, levels
         levels.append(EnvLevel(Z, Ys, Xs, Ss))
         Z = Z_next
+        if Z == start:
+            return Z, levels     # Z ⊆ W ⊆ start: no level can add a state
+
+
+def _keep_unmet(game: Game, escape: Function, start: Function) -> Function:
+    """νY. ecpre(escape ∧ Y'), from `start`: where the environment can keep every transition in
+    `escape` (goal j unmet, or a drop below the level) forever, whatever its own goals. Every Y_j of
+    the level is a post-fixpoint of this map (its μX targets lie within escape ∧ Y_j'), so this
+    greatest fixpoint contains Y_j, and it is itself a post-fixpoint of Y_j's map: Y_j's νY may start
+    here instead of at `start` (Browne et al.), with fewer passes of the inner μX."""
+    Y = start
+    while True:
+        Y_next = Y & ~game.env_forall(game.sys_step(~(escape & game.prime(Y))))
+        if Y_next == Y:
+            return Y
+        Y = Y_next
 
 
 def extract_counterstrategy(game: Game, solution: Solution, *, robotics_init: bool = False,

@@ -96,8 +96,11 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
         current, following = game.names[x]
         quiet &= bdd.var(current) | ~bdd.var(following)
 
-    # the ranking moves of each memory (j, i), from every state of W
-    strategy = [[W & dead for _i in range(n_i)] for _j in range(n_j)]
+    # the ranking moves of each memory (j, i): per cell of a ring, the cell and the inputs after
+    # which some answer misses the ring's target; built on the states a round reaches only, since
+    # ρe ∧ ¬step over all of W is far larger than over the few states a play meets
+    dead_moves = W & dead
+    pieces: list[list[list[tuple[Function, Function]]]] = [[[] for _i in range(n_i)] for _j in range(n_j)]
     for level in levels:
         for j in range(n_j):
             Y = level.Y[j] & ~level.below & ~has_dead
@@ -106,11 +109,18 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
                 for r in range(1, len(rings)):
                     cell = rings[r] & ~rings[r - 1] & Y
                     if cell != bdd.false:
-                        # every answer reaches ((¬G_j ∨ Z_(L-1)') ∧ Y_j' ∧ (A_i ∨ X[r-1]'))
-                        strategy[j][i] |= cell & rho_e & ~level.steps[j][i][r]
-    for row in strategy:
-        for i, m in enumerate(row):
-            row[i] = m & (quiet | ~bdd.quantify(m & quiet, game.xp))
+                        pieces[j][i].append((cell, level.steps[j][i][r]))
+
+    def ranking_moves(states: Function, j: int, i: int) -> Function:
+        """The moves of memory (j, i) from `states`: every answer reaches ((¬G_j ∨ Z_(L-1)') ∧ Y_j' ∧
+        (A_i ∨ X[r-1]')), and only deadlock-free ones where a state offers one."""
+        m = states & dead_moves
+        for cell, step in pieces[j][i]:
+            here = states & cell
+            if here != bdd.false:
+                m |= here & ~step
+        m &= rho_e
+        return m & (quiet | ~bdd.quantify(m & quiet, game.xp))
 
     # where each state of W is played: its level, and the first goal whose Y holds it there
     at_level, first_goal = [], []
@@ -131,6 +141,7 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
     else:
         start = game.env_init & ~bdd.quantify(game.sys_init & ~W, game.y) & game.sys_init
     reached = [[bdd.false] * n_i for _j in range(n_j)]
+    moves = [[bdd.false] * n_i for _j in range(n_j)]
     frontier = [[bdd.false] * n_i for _j in range(n_j)]
     for L in range(len(levels)):
         for j in range(n_j):
@@ -146,7 +157,9 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
             for i in range(n_i):
                 if frontier[j][i] == bdd.false:
                     continue
-                edges = frontier[j][i] & strategy[j][i] & rho_s
+                taken = ranking_moves(frontier[j][i], j, i)
+                moves[j][i] |= taken
+                edges = taken & rho_s
                 # the next environment goal: past every A an edge meets, starting at i
                 passed = bdd.true
                 for k in range(n_i + 1):
@@ -170,7 +183,6 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
                         for jj in range(n_j):
                             following[jj][nxt] |= rest & first_goal[L][jj]
         frontier = [[following[j][i] & ~reached[j][i] for i in range(n_i)] for j in range(n_j)]
-    moves = [[reached[j][i] & strategy[j][i] for i in range(n_i)] for j in range(n_j)]
     return EnvironmentMoves(W, moves)
 
 
