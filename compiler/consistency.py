@@ -33,6 +33,7 @@ class Verdict:
     ok: bool
     reason: str = ""
     witness: dict | None = None   # a state (bits) where the environment would be stuck
+    undecided: bool = False       # z3 gave up (timeout): `ok` is False but nothing was shown
 
 
 def _translate(expr: Expr, current: dict, following: dict, z3):
@@ -93,7 +94,7 @@ def keeps_environment_moving(spec: Spec, candidate: Expr, timeout_ms: int = 60_0
     if answer == z3.unsat:
         return Verdict(True)
     if answer == z3.unknown:
-        return Verdict(False, f"z3 could not decide ({solver.reason_unknown()})")
+        return Verdict(False, f"z3 could not decide ({solver.reason_unknown()})", undecided=True)
     model = solver.model()
     witness = {name: bool(z3.is_true(model.eval(v, model_completion=True))) for name, v in current.items()}
     return Verdict(False, "it leaves the environment no legal move in some state", witness)

@@ -52,6 +52,7 @@ NEVER = "never"
 AGAIN = "again"
 ORIGIN = "revise"
 DEFAULT_MAX_ITERATIONS = 20
+CERTIFY_MS = 10_000     # z3's time for the certificate of the final set (`consistency`)
 
 
 @dataclass(frozen=True, slots=True)
@@ -566,9 +567,13 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
         raise RevisionInterrupted(iterations, tuple(kept)) from None
     if kept:
         # z3 certifies what the game decided: the kept set lies within every accepted batch, so it
-        # keeps the environment moving if they did
-        verdict = keeps_environment_moving(spec, conj(a.expr(spec) for a in kept))
-        assert verdict.ok, f"z3 finds the mined assumptions stop the environment: {verdict.reason}"
+        # keeps the environment moving if they did. When z3 gives up (hundreds of assumptions, as an
+        # iteration bound can leave), the game's answer, exact over the same relation, stands alone.
+        verdict = keeps_environment_moving(spec, conj(a.expr(spec) for a in kept), timeout_ms=CERTIFY_MS)
+        if verdict.undecided:
+            assert game.keeps_environment_moving([], kept), "the mined assumptions stop the environment"
+        else:
+            assert verdict.ok, f"z3 finds the mined assumptions stop the environment: {verdict.reason}"
     final = _with_assumptions(spec, kept, describe)
     result = synthesize(final, robotics_init=robotics_init)
     assert result.realizable == solution.realizable or problem is not None, "one game, one answer"

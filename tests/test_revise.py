@@ -154,6 +154,25 @@ def test_an_assumption_that_stops_the_environment_is_rejected():
     assert not verdict.ok and verdict.witness is not None
 
 
+def test_a_certificate_z3_cannot_decide_leaves_the_games_exact_answer(monkeypatch):
+    """Hundreds of assumptions (an iteration bound on three robots) made z3 time out and the
+    revision stop on an assertion; the game's own answer over the same relation now stands."""
+    from rmc.compiler import consistency
+    from rmc.compiler.consistency import Verdict
+
+    calls = []
+
+    def gives_up(spec, candidate, timeout_ms=0):
+        calls.append(timeout_ms)
+        return Verdict(False, "z3 could not decide (timeout)", undecided=True)
+
+    monkeypatch.setattr(consistency, "keeps_environment_moving", gives_up)
+    compiled = compile_spec(CORRIDOR / "corridor.rml")
+    r = revise(compiled.spec)
+    assert calls and r.realizable and r.assumptions
+    assert [sentence(a) for a in r.assumptions] == [sentence(a) for a in revised(str(CORRIDOR / "corridor.rml"))[1].assumptions]
+
+
 # ------------------------------------------------------------------------------------ examples
 
 @pytest.mark.parametrize("name", ["example1", "quadrotors", "garbage_collection"])
