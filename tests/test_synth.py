@@ -533,6 +533,45 @@ def test_the_environments_levels_are_those_of_the_textbook_iteration(s, complete
                 assert (Y & ~rings[-1]) == game.bdd.false
 
 
+@settings(max_examples=80, deadline=None)
+@given(tables=st.lists(st.integers(0, 255), min_size=1, max_size=4), edges=st.integers(0, 255),
+       i=st.integers(0, 3))
+def test_edges_split_by_the_next_environment_goal_as_the_explicit_counterstrategy_counts(tables, edges, i):
+    """`cuts._by_next_goal` sends every edge to the goal the explicit counterstrategy pursues next:
+    past every goal the edge meets, from i on, back at i after meeting them all."""
+    from rmc.compiler.synth.cuts import _by_next_goal
+    from rmc.compiler.synth.cudd import cudd
+
+    bdd = cudd.BDD()
+    names = ["a", "b", "c"]
+    bdd.declare(*names)
+    points = list(itertools.product([False, True], repeat=3))
+
+    def of(table: int):
+        u = bdd.false
+        for k, p in enumerate(points):
+            if table >> k & 1:
+                u |= bdd.cube(dict(zip(names, p)))
+        return u
+
+    goals = [of(t) for t in tables]
+    i %= len(goals)
+    parts = list(_by_next_goal(bdd, of(edges), goals, i))
+    for k, p in enumerate(points):
+        if not edges >> k & 1:
+            continue
+        meets = [t >> k & 1 for t in tables]
+        nxt, first = i, True
+        while (nxt != i or first) and meets[nxt]:
+            nxt, first = (nxt + 1) % len(goals), False
+        point = bdd.cube(dict(zip(names, p)))
+        assert [n for n, part in parts if (part & point) != bdd.false] == [nxt]
+    union = bdd.false
+    for _n, part in parts:
+        union |= part
+    assert union == of(edges)
+
+
 def test_size_limits_raise_before_listing():
     from rmc.compiler.synth import MachineTooLarge, synthesize as solve
 

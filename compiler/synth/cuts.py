@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .bdd import Function, Game
+from .cudd import cudd as _cudd
 from .counter import env_solve
 from .gr1 import Solution
 
@@ -159,20 +160,9 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
                     continue
                 taken = ranking_moves(frontier[j][i], j, i)
                 moves[j][i] |= taken
-                edges = taken & rho_s
-                # the next environment goal: past every A an edge meets, starting at i
-                passed = bdd.true
-                for k in range(n_i + 1):
-                    nxt = (i + k) % n_i
-                    if k < n_i:
-                        part = edges & passed & ~env_goal_edges[nxt] if k else edges & ~env_goal_edges[i]
-                        passed = passed & env_goal_edges[nxt]
-                    else:
-                        part = edges & passed
-                        nxt = i
-                    if part == bdd.false:
-                        continue
-                    succ = game.unprime(bdd.quantify(part, current))
+                # split by the goal pursued next before the answers join: ρs ∧ moves is far larger
+                for nxt, part in _by_next_goal(bdd, taken, env_goal_edges, i):
+                    succ = game.unprime(_cudd.and_exists(part, rho_s, current))
                     for L in range(len(levels)):
                         there = succ & at_level[L]
                         if there == bdd.false:
@@ -184,6 +174,24 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
                             following[jj][nxt] |= rest & first_goal[L][jj]
         frontier = [[following[j][i] & ~reached[j][i] for i in range(n_i)] for j in range(n_j)]
     return EnvironmentMoves(W, moves)
+
+
+def _by_next_goal(bdd, edges: Function, goals: list[Function], i: int):
+    """`edges` (moves, or moves with answers) split by the environment goal pursued after them,
+    starting at i: past every goal an edge meets, in turn (back at i after meeting them all), as the
+    explicit counterstrategy counts. Yields (next goal, edges); the edges still to split shrink at
+    every goal, so the split usually ends after one or two."""
+    n = len(goals)
+    rest = edges
+    for k in range(n):
+        nxt = (i + k) % n
+        part = rest & ~goals[nxt]
+        rest &= goals[nxt]
+        if part != bdd.false:
+            yield nxt, part
+        if rest == bdd.false:
+            return
+    yield i, rest
 
 
 def cuts(game: Game, env: EnvironmentMoves, watches: tuple[Watch, ...]) -> list[Cut]:
