@@ -170,7 +170,8 @@ def test_a_certificate_z3_cannot_decide_leaves_the_games_exact_answer(monkeypatc
     compiled = compile_spec(CORRIDOR / "corridor.rml")
     r = revise(compiled.spec)
     assert calls and r.realizable and r.assumptions
-    assert [sentence(a) for a in r.assumptions] == [sentence(a) for a in revised(str(CORRIDOR / "corridor.rml"))[1].assumptions]
+    reference = revised(str(CORRIDOR / "corridor.rml"))[1]
+    assert [sentence(a) for a in r.assumptions] == [sentence(a) for a in reference.assumptions]
 
 
 # ------------------------------------------------------------------------------------ examples

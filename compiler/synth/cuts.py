@@ -148,7 +148,6 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
         for j in range(n_j):
             frontier[j][0] |= start & first_goal[L][j]
     current = set(game.x) | set(game.y)
-    env_goal_edges = [game.env_goals[i] for i in range(n_i)]
     while any(f != bdd.false for row in frontier for f in row):
         for j in range(n_j):
             for i in range(n_i):
@@ -161,7 +160,7 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
                 taken = ranking_moves(frontier[j][i], j, i)
                 moves[j][i] |= taken
                 # split by the goal pursued next before the answers join: ρs ∧ moves is far larger
-                for nxt, part in _by_next_goal(bdd, taken, env_goal_edges, i):
+                for nxt, part in _by_next_goal(bdd, taken, game.env_goals, i):
                     succ = game.unprime(_cudd.and_exists(part, rho_s, current))
                     for L in range(len(levels)):
                         there = succ & at_level[L]
