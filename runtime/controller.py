@@ -665,25 +665,29 @@ class Controller:
         ext = planner.local_extent
         return self.blocked.pieces(sorted(allowed), p - ext, p + ext)
 
-    def _away(self, planner: LocalPlanner, p: np.ndarray, region: str, target: str) -> list[np.ndarray]:
+    def _away(self, planner: LocalPlanner, p: np.ndarray, region: str, target: str) -> list[tuple[np.ndarray, float]]:
         """For each region that the robot is neither in nor sent to and that its centre could reach
-        within a step (closer than ε plus one step at top speed): the unit vector away from it (minus
-        the gradient of its signed distance at p). The planner keeps n·u ≥ 0, so that avoiding an
+        within a step (closer than ε plus one step at top speed): the unit vector n away from it (minus
+        the gradient of its signed distance at p) and the speed s toward it from which the robot can
+        still stop ε short of it (`approach_speed`). The planner keeps n·u ≥ −s, so that avoiding an
         agent along a boundary does not carry the robot's centre into a third region (a move the
-        strategy's environment assumptions rule out: from α toward β the robot ends in α or β). Only
-        regions that near: a robot whose shape merely overlaps one (a quadrotor under the floor above)
-        must stay free to move along it."""
-        near = planner.settings.epsilon + planner.model.max_speed * planner.settings.dt
+        strategy's environment assumptions rule out: from α toward β the robot ends in α or β), while
+        a robot whose way to its target runs toward that region (a quadrotor above the opening in the
+        floor, over the ground floor) still moves on. Only regions that near: a robot whose shape
+        merely overlaps one (a quadrotor under the floor above) must stay free to move along it."""
+        s = planner.settings
+        near = s.epsilon + planner.model.max_speed * s.dt
         out = []
         for name in sorted(self._touched(p, near) - {region, target}):
             shape = self.workspace.region(name).shape
             h = 1e-4
             steps = np.vstack([np.eye(p.size), -np.eye(p.size)]) * h
-            d = geometry.boundary_distances(shape, p + steps)
-            grad = (d[:p.size] - d[p.size:]) / (2 * h)
+            d = geometry.boundary_distances(shape, np.vstack([p[None, :], p + steps]))
+            grad = (d[1:1 + p.size] - d[1 + p.size:]) / (2 * h)
             norm = float(np.linalg.norm(grad))
             if norm > 1e-9:
-                out.append(-grad / norm)
+                out.append((-grad / norm, approach_speed(-float(d[0]) - s.epsilon, planner.model.max_acceleration,
+                                                         s.dt)))
         return out
 
     def _touched(self, p: np.ndarray, reach: float) -> set[str]:
@@ -710,6 +714,16 @@ def _waypoints(workspace: Workspace, clearance: float, half_height: float) -> Wa
     if key not in _WAYPOINTS:
         _WAYPOINTS[key] = Waypoints(workspace, clearance, half_height)
     return _WAYPOINTS[key]
+
+
+def approach_speed(room: float, max_acceleration: float, dt: float) -> float:
+    """The highest speed toward a boundary `room` away from which a robot can still stop before it,
+    braking at `max_acceleration` one planning period `dt` late: the s ≥ 0 with s·dt + s²/(2a) = room
+    (the inverse of `_stopping_distance`); 0 when there is no room."""
+    if room <= 0:
+        return 0.0
+    a = max_acceleration
+    return a * (math.sqrt(dt * dt + 2 * room / a) - dt)
 
 
 def _stopping_distance(planner: LocalPlanner, velocity: Sequence[float]) -> float:

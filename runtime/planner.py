@@ -150,12 +150,12 @@ class LocalPlanner:
 
     def step(self, state: State, goal: Any, neighbours: Sequence[Agent] = (),
              obstacles: Sequence[Agent] = (), static: Sequence[np.ndarray] | None = None,
-             away: Sequence[np.ndarray] = ()) -> Command:
+             away: Sequence[tuple[np.ndarray, float]] = ()) -> Command:
         """One planning step toward `goal`. `static` replaces the map's static obstacles for this step
         (the executor passes the space outside the regions the robot may be in, `navigable`); `away`
-        unit vectors n with n·u ≥ 0 (the executor passes one per region the robot's centre is close to
-        but is neither in nor sent to: it may move along it, not into it), dropped when they make
-        Eq. (7) infeasible."""
+        pairs (n, s) of a unit vector and a speed with n·u ≥ −s (the executor passes one per region the
+        robot's centre is close to but is neither in nor sent to: it may move along it, and toward it
+        only as fast as it can still stop short of it), dropped when they make Eq. (7) infeasible."""
         s = self.settings
         static_obstacles = self.obstacles if static is None else list(static)
         m = self.model
@@ -198,7 +198,7 @@ class LocalPlanner:
         timing["agents_ms"] = (time.perf_counter() - t) * 1e3
         if motion.empty:
             return self._brake(v, "no reference velocity keeps the tracking error within ε", timing, w, t0)
-        away = [np.asarray(n, dtype=float) for n in away]
+        away = [(np.asarray(n, dtype=float), float(speed)) for n, speed in away]
         G, h, labels = _constraints(motion, region, hp, others, away)
         t = time.perf_counter()
         res = qp.solve(v, w, s.omega, G, h)
@@ -283,11 +283,11 @@ def _turns() -> list[float]:
 
 def _constraints(motion, free, hp, others, away=()) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """The rows of Eq. (7): the motion set, the free-space polytope, one velocity-obstacle half-plane
-    per agent, with the label of each row ("motion", "static", "agent:<name>"), and n·u ≥ 0 for each
-    n of `away` ("region")."""
+    per agent, with the label of each row ("motion", "static", "agent:<name>"), and n·u ≥ −s for each
+    (n, s) of `away` ("region")."""
     rows = [(motion.G, motion.h, "motion"), (free.G, free.h, "static")]
     rows += [(hp.G[j:j + 1], hp.h[j:j + 1], f"agent:{a.name or j}") for j, a in enumerate(others)]
-    rows += [(-n[None, :], np.zeros(1), "region") for n in away]
+    rows += [(-n[None, :], np.array([speed]), "region") for n, speed in away]
     G = np.vstack([r[0] for r in rows])
     h = np.concatenate([r[1] for r in rows])
     return G, h, [r[2] for r in rows for _ in range(len(r[1]))]

@@ -9,6 +9,7 @@ import pytest
 
 from rmc.runtime import models as md
 from rmc.runtime.agents import Agent
+from rmc.runtime.controller import _stopping_distance, approach_speed
 from rmc.runtime.geometry import Box, vertices
 from rmc.runtime.planner import BRAKING, FEASIBLE, LocalPlanner, Settings
 
@@ -236,6 +237,19 @@ def test_a_turn_on_the_spot_closes_the_heading_error_at_the_turn_rate_without_ov
     np.testing.assert_allclose(P, np.tile([0.5, -0.5], (len(P), 1)))
 
 
+@pytest.mark.parametrize("room", [0.0, 0.01, 0.12, 0.5, 3.0])
+def test_the_approach_speed_to_a_third_region_leaves_room_to_stop_short_of_it(room):
+    """A robot heading toward a region it is not sent to at `approach_speed` stops within the room it
+    has (braking at its limit one period late), and no faster speed does; with no room it may not move
+    toward it at all."""
+    m, dt = md.model("quadrotor"), SET.dt
+    s = approach_speed(room, m.max_acceleration, dt)
+    planner = LocalPlanner(m, None, SET)
+    assert s >= 0 and math.isclose(_stopping_distance(planner, (s, 0.0, 0.0)), room, abs_tol=1e-9)
+    assert room > 0 or s == 0
+    assert _stopping_distance(planner, (s + 1e-3, 0.0, 0.0)) > room
+
+
 def test_away_keeps_the_reference_off_a_region_the_robot_overlaps_but_is_not_sent_to():
     """An agent coming down on a robot that stands just above a boundary pushes it down, across the
     boundary into a third region; with that region's normal in `away` the reference keeps off it
@@ -246,13 +260,13 @@ def test_away_keeps_the_reference_off_a_region_the_robot_overlaps_but_is_not_sen
     down = np.array([0.0, 1.0])
     for y, speed, yields in [(2.0, -0.3, False), (1.2, -0.5, True)]:
         walker = Agent((0.05, y), (0.0, speed), 0.3, epsilon=0.0, cooperative=False, name="walker")
-        c = LocalPlanner(m, None, SET).step(z, (3.0, 0.3), (), [walker], away=[down])
+        c = LocalPlanner(m, None, SET).step(z, (3.0, 0.3), (), [walker], away=[(down, 0.0)])
         assert c.status == FEASIBLE and (c.velocity[1] < -1e-3) == yields
         P = md.simulate(m, z, c.velocity, SET.tau)
         q = np.array(walker.position) + np.outer(np.arange(len(P)) * md.DT, walker.velocity)
         assert np.all(np.linalg.norm(P - q, axis=1) >= m.radius + 0.3 - 1e-9)    # clear of the agent
     walker = Agent((-0.3, 1.4), (0.0, -0.4), 0.3, epsilon=0.0, cooperative=False, name="walker")
     free = LocalPlanner(m, None, SET).step(z, (3.0, -0.5), (), [walker])      # a goal beyond the boundary
-    kept = LocalPlanner(m, None, SET).step(z, (3.0, -0.5), (), [walker], away=[down])
+    kept = LocalPlanner(m, None, SET).step(z, (3.0, -0.5), (), [walker], away=[(down, 0.0)])
     assert free.velocity[1] < -1e-3 and kept.status == FEASIBLE and "region" in kept.active
     assert abs(kept.velocity[1]) <= 1e-9 and kept.velocity[0] > 0.1          # it slides along instead

@@ -202,3 +202,17 @@ def test_the_detour_package_records_its_option_and_says_what_its_memories_mean(e
     backed = [t for t in manifests["detour"]["revisions"] if "or has backed off into it" in t]
     assert backed and all(" again " in t for t in backed)
     assert not any("backed off" in t for t in manifests["eq2"]["revisions"])
+
+
+def test_a_quadrotor_above_the_opening_descends_into_it(tmp_path):
+    """The quadrotors without deadlock resolution, a blocker, seed 1: quad2 comes down from the upper
+    floor toward the opening, whose slab is 0.2 m thick, so the ground floor below is within a step
+    of its centre. The row that keeps a robot off a third region used to forbid every move toward it
+    (n·u ≥ 0): quad2 hovered above the opening for the rest of the run (1 goal in 90 s, 6 without
+    the row). The row now bounds the speed toward the region by the room to stop short of it."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["compile", str(MISSIONS["quadrotors"]), "-o", str(tmp_path), "--no-deadlock-resolution",
+                     "--json"]) == 0
+    r = simulate(tmp_path / "quadrotors_controller", seed=1, duration=20.0, obstacles=1, kind="blocker")
+    assert "ground_floor" in r.regions["quad2"], sorted(set(r.regions["quad2"]))
+    assert r.metrics["collisions"] == 0 and r.metrics["assumption_violations"] == 0, r.metrics
