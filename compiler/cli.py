@@ -139,16 +139,23 @@ def _progress(args):
     return status, (lambda message: status.update(message))
 
 
-def _revise(compiled, args):
-    """Algorithm 1 on a compiled mission, with a spinner; the revision and the check fields."""
+def _revise(compiled, args, *, strategy: bool = False):
+    """Algorithm 1 on a compiled mission, with a spinner; the revision and the check fields. With
+    `strategy`, the revision's last solve extracts the strategy (`revision.synthesis.strategy`, checked
+    unless `--no-check`; its fields are in the check fields)."""
     from .explain import forbidden_fields, sentence
     from .revise import DEFAULT_MAX_ITERATIONS, RevisionInterrupted, revise
+    from .synth import MachineTooLarge
 
     status, progress = _progress(args)
+    max_states = _max_states(args)
     try:
         revision = revise(compiled.spec, robotics_init=args.robotics_init,
                           max_iterations=getattr(args, "max_iterations", None) or DEFAULT_MAX_ITERATIONS,
-                          weaken=not getattr(args, "no_weaken", False), progress=progress, describe=sentence)
+                          weaken=not getattr(args, "no_weaken", False), progress=progress, describe=sentence,
+                          strategy=strategy, max_states=max_states, max_edges=10 * max_states)
+    except MachineTooLarge as big:
+        raise DiagnosticError(_too_large(big)) from None
     except RevisionInterrupted as stop:
         if status is not None:
             status.stop()
@@ -167,6 +174,7 @@ def _revise(compiled, args):
               "revision_seconds": round(revision.seconds, 6), **forbidden_fields(revision)}
     if revision.problem is not None:
         fields["problem"] = revision.problem.render()
+    fields.update(_machine_fields(result, args))
     return revision, fields
 
 
@@ -207,15 +215,14 @@ def _cmd_explain(args) -> int:
     if args.figure and Path(args.figure).suffix not in (".png", ".svg"):
         raise _UsageError(f"cannot draw `{args.figure}`: the figure is written as .png or .svg")
     compiled = _compile(path, args)
-    revision, fields = _revise(compiled, args)
+    revision, fields = _revise(compiled, args, strategy=bool(args.strategy))
     summary = {"mission": compiled.mission.name, "file": compiled.mission.path,
                **revision_summary(revision, compiled.spec),
                "seconds": fields["seconds"], "memory_propositions": _memory_count(compiled.spec)}
     if args.strategy and revision.realizable:
-        result, machine_fields = _synthesize(revision.spec, args, strategy=True, counterstrategy=False,
-                                             recover=revision.mined)
+        result = revision.synthesis
         _write_machine(result.strategy, args.strategy, revision.spec)
-        summary.update({k: v for k, v in machine_fields.items() if k.startswith("strategy")})
+        summary.update({k: v for k, v in fields.items() if k.startswith("strategy")})
         summary["recovery_edges"] = result.stats["recovery_edges"]
     if args.figure:
         from .figure import draw_revisions
@@ -246,22 +253,14 @@ def _build_package(args, out: Path) -> tuple[dict, Path | None]:
                           "controller cannot observe; compile the baseline without --obstacles")
     compiled = _compile(path, args)
     _print_diagnostics(naming_warnings(compiled.mission))
-    revision, fields = _revise(compiled, args)
+    revision, fields = _revise(compiled, args, strategy=True)
     summary = {"mission": compiled.mission.name, "file": compiled.mission.path,
                **revision_summary(revision, compiled.spec),
                "seconds": fields["seconds"], "memory_propositions": _memory_count(compiled.spec)}
     if revision.problem is not None:
         summary["_problem"] = revision.problem
         return summary, None
-    status, progress = _progress(args)
-    if progress is not None:
-        progress("extracting the strategy")
-    try:
-        result, machine_fields = _synthesize(revision.spec, args, strategy=True, counterstrategy=False,
-                                             recover=revision.mined)
-    finally:
-        if status is not None:
-            status.stop()
+    result = revision.synthesis
     automaton = automaton_of(result.strategy, revision.spec)
     recovery_edges = int(result.stats.get("recovery_edges", 0))
     options = {"deadlock_resolution": not args.no_deadlock_resolution and args.baseline is None,
@@ -273,7 +272,7 @@ def _build_package(args, out: Path) -> tuple[dict, Path | None]:
                              stats={"recovery_edges": recovery_edges})
     except PackageWriteError as exc:
         raise DiagnosticError(Diagnostic.error("E0508", str(exc))) from None
-    summary.update({k: v for k, v in machine_fields.items() if k.startswith("strategy")})
+    summary.update({k: v for k, v in fields.items() if k.startswith("strategy")})
     summary.update(package=package_name(compiled.mission.name), output=str(root),
                    strategy_transitions=automaton.edges, recovery_edges=recovery_edges)
     return summary, root
@@ -440,20 +439,37 @@ def _cmd_export(args) -> int:
 def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool, recover=()) -> tuple[object, dict]:
     """Solve, extract what was asked, check every extracted machine; the result and its JSON fields."""
     from .synth import MachineTooLarge, synthesize
-    from .synth.machine import MAX_STATES
 
-    max_states = getattr(args, "max_states", None) or MAX_STATES
+    max_states = _max_states(args)
     try:
         result = synthesize(spec, robotics_init=args.robotics_init, strategy=strategy,
                             counterstrategy=counterstrategy, max_states=max_states,
                             max_edges=10 * max_states, recover=tuple(recover))
     except MachineTooLarge as big:
-        raise DiagnosticError(Diagnostic.error(
-            "E0803", f"{big}, so it is not written",
-            help="run without --strategy to decide realizability only; raise the limit with "
-                 f"--max-states N (transitions up to 10 N; now {big.max_states:,})")) from None
+        raise DiagnosticError(_too_large(big)) from None
     fields = {"realizable": result.realizable, "seconds": round(result.seconds, 6),
               "bdd_nodes_peak": result.bdd_nodes_peak}
+    fields.update(_machine_fields(result, args))
+    return result, fields
+
+
+def _max_states(args) -> int:
+    from .synth.machine import MAX_STATES
+
+    return getattr(args, "max_states", None) or MAX_STATES
+
+
+def _too_large(big) -> Diagnostic:
+    return Diagnostic.error(
+        "E0803", f"{big}, so it is not written",
+        help="run without --strategy to decide realizability only; raise the limit with "
+             f"--max-states N (transitions up to 10 N; now {big.max_states:,})")
+
+
+def _machine_fields(result, args) -> dict:
+    """The sizes of a synthesis's explicit machines and the independent checker's verdict on each
+    (unless `--no-check`); a machine the checker rejects is an internal error."""
+    fields: dict = {}
     for name, machine in (("strategy", result.strategy), ("counterstrategy", result.counterstrategy)):
         if machine is None:
             continue
@@ -467,7 +483,7 @@ def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool, recover=()
             if not report.ok:
                 raise AssertionError(f"the extracted {name} fails the independent checker: "
                                      + "; ".join(report.problems[:5]))
-    return result, fields
+    return fields
 
 
 def _write_machine(machine, target: str, original) -> None:

@@ -47,6 +47,7 @@ from typing import Callable
 from .diagnostics import Diagnostic, Label
 from .encoding import decode
 from .ir import And, Eq, Expr, Formula, Implies, Next, Not, Provenance, Spec, Var, conj, disj
+from .synth.machine import MAX_EDGES, MAX_STATES
 
 NEVER = "never"
 AGAIN = "again"
@@ -118,10 +119,14 @@ class Revision:
     def mined(self) -> tuple[Formula, ...]:
         """The mined assumptions as they stand in `spec`'s env safety (for recovery, `synthesize(...,
         recover=revision.mined)`)."""
-        return tuple(f for f in self.spec.env_safety if f.provenance.origin == ORIGIN)
+        return _mined(self.spec)
 
 
 Progress = Callable[[str], None]
+
+
+def _mined(spec: Spec) -> tuple[Formula, ...]:
+    return tuple(f for f in spec.env_safety if f.provenance.origin == ORIGIN)
 
 
 class RevisionInterrupted(KeyboardInterrupt):
@@ -500,10 +505,14 @@ def _with_assumptions(spec: Spec, assumptions, texts: Callable[[Assumption], str
 
 def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEFAULT_MAX_ITERATIONS,
            prune: bool = True, weaken: bool = True, progress: Progress | None = None,
-           describe: Callable[[Assumption], str] | None = None) -> Revision:
+           describe: Callable[[Assumption], str] | None = None, strategy: bool = False,
+           max_states: int = MAX_STATES, max_edges: int = MAX_EDGES) -> Revision:
     """Run Algorithm 1 on `spec` (after the pass pipeline), then prune (`prune`) and weaken (`weaken`)
     the assumptions. `describe` gives each kept assumption the note of its provenance (the English
-    sentence); `progress` receives one line per step."""
+    sentence); `progress` receives one line per step. The revised spec is solved once more in a
+    fresh manager (`Revision.synthesis`); with `strategy` that solve also extracts the strategy, with
+    recovery from the mined assumptions (`synthesize(..., strategy=True, recover=...)`, which raises
+    `MachineTooLarge` beyond `max_states` or `max_edges`)."""
     from .consistency import keeps_environment_moving
     from .synth import synthesize
 
@@ -575,7 +584,10 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
         else:
             assert verdict.ok, f"z3 finds the mined assumptions stop the environment: {verdict.reason}"
     final = _with_assumptions(spec, kept, describe)
-    result = synthesize(final, robotics_init=robotics_init)
+    if strategy:
+        say("extracting the strategy")
+    result = synthesize(final, robotics_init=robotics_init, strategy=strategy, max_states=max_states,
+                        max_edges=max_edges, recover=_mined(final))
     assert result.realizable == solution.realizable or problem is not None, "one game, one answer"
     return Revision(final, realizable_before, result.realizable, iterations, tuple(kept), tuple(rejected),
                     tuple(pruned), result, problem, time.perf_counter() - t0, measure)

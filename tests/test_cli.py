@@ -154,3 +154,22 @@ def test_internal_error_exit_2(capsys, monkeypatch):
     code, _, err = run(capsys, "check", MISSIONS[0])
     assert code == 2
     assert "internal error" in err and "bug in rmc" in err and "boom" in err and "Traceback" not in err
+
+
+def test_compile_solves_the_revised_spec_once_for_both_the_answer_and_the_strategy(capsys, tmp_path, monkeypatch):
+    """The revision's last solve of the revised spec (in a fresh manager) also extracts the strategy
+    that `rmc compile` packages: one `synthesize` per compile, not a second solve of the same spec."""
+    from rmc.compiler import synth
+
+    calls = []
+    original = synth.synthesize
+
+    def counted(spec, **options):
+        calls.append(options.get("strategy", False))
+        return original(spec, **options)
+
+    monkeypatch.setattr(synth, "synthesize", counted)
+    code, out, _err = run(capsys, "compile", "examples/ring5/ring5.rml", "-o", str(tmp_path), "--json")
+    summary = json.loads(out)
+    assert code == 0 and summary["strategy_checked"] and summary["revisions"]
+    assert calls == [True]
