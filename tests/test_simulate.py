@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from rmc.compiler.cli import main
+from rmc.runtime import models as md
 from rmc.runtime.simulator import simulate
 from conftest import EXAMPLES
 
@@ -60,8 +61,25 @@ def test_no_collision_over_twenty_seeds(packages, name):
         assert metrics["min_clearance"] >= 0
     # the robots went about their task meanwhile: the runs are not safe by standing still
     assert all(m["distance_travelled"] > 1.0 for m, _ in runs), [m["distance_travelled"] for m, _ in runs]
-    if name != "garbage_collection":        # the humanoids need minutes to reach a goal
+    if name == "garbage_collection":
+        # the humanoids (0.1 m/s) need minutes to reach a goal (see the test below); in these runs
+        # they walk, nearly all the time at top speed, rather than wait for the people to pass
+        top = 2 * md.model("humanoid").max_speed * duration
+        assert all(m["distance_travelled"] >= 0.8 * top for m, _ in runs), \
+            [m["distance_travelled"] for m, _ in runs]
+    else:
         assert sum(m["goals_reached"] for m, _ in runs) >= SEEDS
+
+
+def test_the_humanoids_reach_their_goals_among_people(packages):
+    """The garbage collection mission over runs long enough for humanoids at 0.1 m/s to walk their
+    patrol legs: each run reaches goals (3 and 4 in 240 s when this test was written), with no
+    collision."""
+    runs = _runs(packages["garbage_collection"], {"duration": 240.0, "obstacles": 2, "kind": "cooperative"},
+                 range(2))
+    for metrics, contacts in runs:
+        assert metrics["collisions"] == 0 and metrics["static_collisions"] == 0, contacts
+        assert metrics["goals_reached"] >= 2, metrics
 
 
 def test_deadlock_resolution_resolves_more_than_none(packages, tmp_path):
