@@ -381,24 +381,20 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
         for j, o in enumerate(obstacles):
             obs_traj[j].append(o.position.copy())
         # clearance and collisions at this instant (true shapes)
-        positions = [(n, np.asarray(states[n].position, dtype=float), *agents_r[n]) for n in names]
-        positions += [(o.name, o.position, o.model.radius, o.model.half_height) for o in obstacles]
-        for i in range(len(positions)):
-            for j in range(i + 1, len(positions)):
-                a, b = positions[i], positions[j]
-                if a[0].startswith("obstacle") and b[0].startswith("obstacle"):
-                    continue            # obstacles among themselves are not the robots' business
-                gap = _separation(a[1], b[1], a[2], b[2], a[3], b[3])
-                min_clear = min(min_clear, gap)
-                pair = (a[0], b[0])
-                if gap < 0:
-                    if pair not in contact:
-                        collisions += 1
-                        contact.add(pair)
-                        contacts.append({"time": round(t, 3), "agents": list(pair), "gap": round(gap, 4)})
-                else:
-                    contact.discard(pair)
-        for n, p, r, h in positions[:len(names)]:
+        positions = [(n, np.asarray(states[n].position, dtype=float), *agents_r[n], False) for n in names]
+        positions += [(o.name, o.position, o.model.radius, o.model.half_height, True) for o in obstacles]
+        for a, b in _watched_pairs(positions):
+            gap = _separation(a[1], b[1], a[2], b[2], a[3], b[3])
+            min_clear = min(min_clear, gap)
+            pair = (a[0], b[0])
+            if gap < 0:
+                if pair not in contact:
+                    collisions += 1
+                    contact.add(pair)
+                    contacts.append({"time": round(t, 3), "agents": list(pair), "gap": round(gap, 4)})
+            else:
+                contact.discard(pair)
+        for n, p, r, h, _obstacle in positions[:len(names)]:
             if _outside_free(ctl, _footprint(p, r, h)):
                 if n not in static_contact:
                     static_collisions += 1
@@ -457,6 +453,13 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
     return Result(metrics, np.array(times), {n: np.array(v) for n, v in traj.items()},
                   [np.array(v) for v in obs_traj], obstacles[0].model.radius if obstacles else 0.0, region_log,
                   target_log, events, [asdict(v) for v in ctl.violations], contacts, pkg)
+
+
+def _watched_pairs(agents: list[tuple]) -> list[tuple[tuple, tuple]]:
+    """The pairs of agents whose clearance counts: every pair but two dynamic obstacles (among
+    themselves they are not the robots' business). Each agent is (name, position, radius, half height,
+    is an obstacle); robots and obstacles are told apart by that flag, never by name."""
+    return [(a, b) for i, a in enumerate(agents) for b in agents[i + 1:] if not (a[4] and b[4])]
 
 
 def _resolution(event: dict, regions: dict[str, list[str]], targets: dict[str, list[str]], window: float,

@@ -13,6 +13,7 @@ import json
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from rmc.compiler.cli import main
@@ -234,3 +235,17 @@ def test_a_quadrotor_above_the_opening_descends_into_it(tmp_path):
     r = simulate(tmp_path / "quadrotors_controller", seed=1, duration=20.0, obstacles=1, kind="blocker")
     assert "ground_floor" in r.regions["quad2"], sorted(set(r.regions["quad2"]))
     assert r.metrics["collisions"] == 0 and r.metrics["assumption_violations"] == 0, r.metrics
+
+
+def test_contacts_tell_robots_from_obstacles_by_kind_not_by_name():
+    """A robot named like an obstacle (`obstacle_bot`) used to have its contacts with the obstacles
+    left uncounted (agents were told apart by the prefix of their names)."""
+    from rmc.runtime.simulator import _watched_pairs
+
+    def agent(name, obstacle):
+        return (name, np.zeros(2), 0.3, 0.0, obstacle)
+
+    agents = [agent("obstacle_bot", False), agent("blue", False), agent("obstacle1", True), agent("obstacle2", True)]
+    pairs = {(a[0], b[0]) for a, b in _watched_pairs(agents)}
+    assert pairs == {("obstacle_bot", "blue"), ("obstacle_bot", "obstacle1"), ("obstacle_bot", "obstacle2"),
+                     ("blue", "obstacle1"), ("blue", "obstacle2")}
