@@ -4,7 +4,7 @@ Produced by `rmc.compiler.parser`, consumed by `rmc.compiler.maps` (maps), `rmc.
 (missions) and `rmc.compiler.format` (canonical printing). Nodes are frozen values; `span` never takes
 part in equality, so a file and its canonical reformatting have equal trees.
 
-Tense (RML.md "Conditions"): `tense` is "present" or "past". Inside safety sentences the present
+Tense (docs/language.md, "Conditions"): `tense` is "present" or "past". Inside safety sentences the present
 tense is about the next state and the past tense about the current one.
 """
 

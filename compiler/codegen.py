@@ -1,4 +1,4 @@
-"""Code generation (DESIGN.md §8): a pip-installable controller package for a compiled mission.
+"""Code generation (docs/controller.md): a pip-installable controller package for a compiled mission.
 
     <out>/<mission>_controller/              the project (pyproject.toml, README.md)
     <out>/<mission>_controller/<mission>_controller/

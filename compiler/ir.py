@@ -1,4 +1,4 @@
-"""The GR(1) intermediate representation (DESIGN.md §3; Definition 1 of the paper).
+"""The GR(1) intermediate representation (docs/architecture.md, "The IR"; Definition 1 of the paper).
 
 A `Spec` holds finite-domain variables, each owned by the environment (inputs X) or the system
 (outputs Y), and six tuples of formulas: env init, env safety, env liveness, sys init, sys safety,
@@ -324,7 +324,7 @@ class Motion:
     """What the motion passes need beyond formulas: robots, actions and region adjacency.
 
     `adjacency` maps each region to the sorted regions reachable in one step, itself included
-    (Adj(α) ∋ α, DESIGN.md §5).
+    (Adj(α) ∋ α, docs/language.md, "What the compiler adds").
     """
 
     robots: tuple[RobotMotion, ...] = ()
@@ -342,7 +342,7 @@ class Motion:
 
     def slots(self, region: str) -> tuple[str, ...]:
         """The targets of a robot's deadlock memory slots while it is in `region`: slot 0 is the
-        region itself, slot k its k-th neighbour (DESIGN.md §6)."""
+        region itself, slot k its k-th neighbour (docs/deadlock.md, "The encoding")."""
         return (region,) + tuple(r for r in self.adj(region) if r != region)
 
     @property

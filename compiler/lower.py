@@ -1,4 +1,5 @@
-"""Lowering: a checked RML mission (syntax tree + workspace) to the GR(1) IR (DESIGN.md §3, RML.md).
+"""Lowering: a checked RML mission (syntax tree + workspace) to the GR(1) IR (docs/architecture.md,
+docs/language.md).
 
 Names of the variables it declares (the printers and later passes rely on them):
 

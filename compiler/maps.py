@@ -1,4 +1,4 @@
-"""Map files to workspaces: check a parsed `.rmap` file and build its `Workspace` (RML.md "Map files").
+"""Map files to workspaces: check a parsed `.rmap` file and build its `Workspace` (docs/language.md, "Maps").
 
 Diagnostics, in the order they are looked for:
 

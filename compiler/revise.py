@@ -1,4 +1,4 @@
-"""Revision of the environment's deadlock assumptions: Algorithm 1 and Eq. (6) (Sect. 4.2, DESIGN.md §7).
+"""Revision of the environment's deadlock assumptions: Algorithm 1 and Eq. (6) (Sect. 4.2; docs/deadlock.md).
 
 A driver loop around one BDD game (`_Game`: the spec's game is built once; mined assumptions join it
 as extra environment safety, each translated once). While the game is unrealizable, its *cut

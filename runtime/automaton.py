@@ -3,7 +3,7 @@
 An `Automaton` is the explicit strategy of `rmc.compiler.synth` (a Mealy machine, see its `machine`
 module) over the user's variables instead of their bits: every state stores one small integer per
 variable (an enumeration's value index, or 0/1 for a Boolean), the index of the system goal it
-pursues, and its successors. Stepping it is the executor's job (DESIGN.md §9): from state s, the next
+pursues, and its successors. Stepping it is the executor's job (docs/controller.md): from state s, the next
 inputs x' select the one successor whose inputs are x'; that successor's outputs are the commands.
 
 The JSON document (`rmc-automaton`, version 1) holds the variables and four arrays, each as base64 of

@@ -1,4 +1,4 @@
-"""The executor of a generated controller package (DESIGN.md §8–§9, Sect. 3.2 "Online").
+"""The executor of a generated controller package (docs/controller.md, Sect. 3.2 "Online").
 
     ctl = Controller(data_dir, seed=0)
     commands = ctl.step(observation)

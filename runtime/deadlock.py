@@ -1,4 +1,4 @@
-"""Deadlock sensing for the executor (DESIGN.md §9, Sect. 4.1 of the paper).
+"""Deadlock sensing for the executor (docs/controller.md, "The executor"; Sect. 4.1 of the paper).
 
 A robot is *stuck* when the strategy sends it to another region and its speed stays below a threshold
 (a fraction of its top speed) for a dwell time. Two stuck robots closer than a distance (between their

@@ -3,8 +3,8 @@
 Shapes are frozen values: `Box` (axis-aligned, 2D or 3D), `Polygon` (2D simple polygon, either
 orientation, possibly non-convex), `ConvexPolyhedron` (3D convex hull of points) and `Mesh` (3D closed
 triangle mesh, possibly non-convex). The compiler checks maps with them (overlaps, containment,
-adjacency, RML.md "Map files"); the runtime's planner reads them as vertex arrays, halfspaces and convex
-parts (DESIGN.md §9).
+adjacency, docs/language.md, "Maps"); the runtime's planner reads them as vertex arrays, halfspaces and convex
+parts (docs/planner.md).
 
 Methods
 - 2D: a shape is a counter-clockwise vertex ring. Area by the shoelace formula; overlap by ear clipping
@@ -249,7 +249,7 @@ def extent(shape: Shape) -> float:
 
 
 def diagonal(shape: Shape) -> float:
-    """The length of the bounding box's diagonal (the "size" of RML.md's tolerance rule)."""
+    """The length of the bounding box's diagonal (the "size" of docs/language.md's tolerance rule)."""
     box = bounding_box(shape)
     return math.dist(box.lo, box.hi)
 

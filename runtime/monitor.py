@@ -1,4 +1,4 @@
-"""The runtime monitor: which environment assumptions an observed step breaks (DESIGN.md §9).
+"""The runtime monitor: which environment assumptions an observed step breaks (docs/controller.md).
 
 The controller package carries the environment's initial and safety assumptions of the synthesized
 spec as formula trees (the `rmc-spec` JSON form of `rmc.compiler.printers.json`, over the user's

@@ -1,4 +1,4 @@
-"""The simulator (DESIGN.md §9): a generated controller driving its robots among dynamic obstacles.
+"""The simulator (docs/controller.md): a generated controller driving its robots among dynamic obstacles.
 
 Robots integrate their model's closed loop (`models.advance`) on the reference velocity the controller
 commands, once per planning period. Dynamic obstacles move among the regions along routes through the

@@ -1,6 +1,6 @@
 """Where a robot steers while the strategy holds it in a region or sends it to a neighbouring one.
 
-The strategy speaks of regions; the local planner needs a point (DESIGN.md §9). The map is sampled on
+The strategy speaks of regions; the local planner needs a point (docs/controller.md). The map is sampled on
 one grid over the boundary's bounding box, fine enough that every region holds at least
 `LAYERS` grid layers across along each axis. A grid point *fits* when the robot's dilated shape (a disc
 of radius `clearance`, or in 3D a cylinder of that radius and half-height `half_height`) centred there

@@ -1,7 +1,7 @@
 """A checked map: named regions and static obstacles, the boundary, and the region adjacency graph.
 
 Built by `rmc.compiler.maps.build_workspace` from a `.rmap` file, carried as JSON by a generated
-controller package, and read by the executor and local planner (DESIGN.md §9).
+controller package, and read by the executor and local planner (docs/controller.md).
 
 >>> box = geometry.Box
 >>> ws = Workspace("strip", 2, box((0, 0), (2, 1)),
@@ -25,7 +25,7 @@ from .integrity import DataError, MAX_ITEMS, array, at, choice, integer, number,
 
 FORMAT = "rmc-workspace"
 VERSION = 1
-RELATIVE_TOLERANCE = 1e-6   # RML.md: adjacency "up to a tolerance of 1e-6 of the workspace size"
+RELATIVE_TOLERANCE = 1e-6   # docs/language.md: adjacency "up to a tolerance of 1e-6 of the workspace size"
 MAX_NAME = 1000             # characters of a region's or obstacle's name
 _SHAPES = {"box": ("lo", "hi"), "polygon": ("vertices",), "polyhedron": ("points",), "mesh": ("vertices", "faces")}
 _DIMENSIONS = {"box": (2, 3), "polygon": (2,), "polyhedron": (3,), "mesh": (3,)}

@@ -1,4 +1,5 @@
-"""Pass `add-deadlock-memory`: deadlock memories and their rules, Eqs. (2)–(5) of Sect. 4.1 (DESIGN.md §6).
+"""Pass `add-deadlock-memory`: deadlock memories and their rules, Eqs. (2)–(5) of Sect. 4.1
+(docs/deadlock.md).
 
 Inputs (declared by the lowering): x^i = `R.blocked` (singleton deadlock, with `dynamic obstacles`) and
 x^ij = `Ri.Rj.blocked` (pairwise deadlock). Outputs added here: d = max_α |Adj(α)| memories per robot,

@@ -1,4 +1,4 @@
-"""Pass `encode-motion`: the LTL encoding of motion of Definition 2 (paper Sect. 2.2, DESIGN.md §5).
+"""Pass `encode-motion`: the LTL encoding of motion of Definition 2 (paper Sect. 2.2; docs/language.md).
 
 For each robot i with completion enumeration π^i (env, "robot i is in α") and activation enumeration
 π^i_act (sys, "robot i is heading for α"), and Adj(α) ∋ α:

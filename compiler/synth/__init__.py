@@ -1,4 +1,4 @@
-"""GR(1) synthesis with BDDs (DESIGN.md §4): realizability, strategies and counterstrategies.
+"""GR(1) synthesis with BDDs (docs/synthesis.md): realizability, strategies and counterstrategies.
 
 >>> from rmc.compiler.parser.slugsin import read_slugsin
 >>> spec = read_slugsin("[INPUT]\\na\\n[OUTPUT]\\nb\\n[ENV_LIVENESS]\\na\\n[SYS_TRANS]\\n! ^ b' a'\\n[SYS_LIVENESS]\\nb\\n")

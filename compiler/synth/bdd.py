@@ -1,4 +1,4 @@
-"""Symbolic encoding of a Boolean GR(1) spec in CUDD (through `dd.cudd`), DESIGN.md §3–§4.
+"""Symbolic encoding of a Boolean GR(1) spec in CUDD (through `dd.cudd`) (docs/synthesis.md).
 
 References
 ----------

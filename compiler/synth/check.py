@@ -1,4 +1,4 @@
-"""Independent checker of explicit strategies and counterstrategies (DESIGN.md §4).
+"""Independent checker of explicit strategies and counterstrategies (docs/synthesis.md, "The checker").
 
 It certifies a `Machine` against the promises of `rmc.compiler.synth.machine` without re-running the
 fixpoint and without sharing code with the solver: formulas get their own small BDD translation

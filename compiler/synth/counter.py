@@ -1,4 +1,4 @@
-"""Counterstrategies: the environment's winning strategy for an unrealizable spec (DESIGN.md §4).
+"""Counterstrategies: the environment's winning strategy for an unrealizable spec (docs/synthesis.md).
 
 References
 ----------

@@ -1,4 +1,4 @@
-"""GR(1) game solving: the system's winning region and its rings (DESIGN.md §4).
+"""GR(1) game solving: the system's winning region and its rings (docs/synthesis.md).
 
 References
 ----------

@@ -1,4 +1,4 @@
-"""Explicit strategies and counterstrategies: the documented result of GR(1) synthesis (DESIGN.md §4).
+"""Explicit strategies and counterstrategies: the documented result of GR(1) synthesis (docs/synthesis.md).
 
 Both are a `Machine` over the Boolean (bit-encoded) spec that was solved: `Machine.spec` is that spec
 (`rmc.compiler.encoding.encode_spec` of the user's spec), `inputs` and `outputs` are its variables in
