@@ -18,8 +18,8 @@ deadlock harmful is the remembering robot's lack of exits, not where the other r
 generalized to "some memory is set" so that every candidate is one of two per transition and reads as
 one sentence. `again` candidates are preferred: they are tried first, and `never` ones only when no
 `again` candidate is new. A batch of candidates is kept when it keeps the environment able to move
-(decided in the game; z3 certifies the final set, `consistency`), and the kept ones are conjoined to
-the environment's safety. Cut transitions on which no robot of x stays put are not candidates: a
+(decided in the game; z3 certifies the final set, `consistency`) and able to keep its promises (its
+liveness, `_Game.promises_kept`), and the kept ones are conjoined to the environment's safety. Cut transitions on which no robot of x stays put are not candidates: a
 deadlock there sets no memory, so forbidding it would change nothing.
 
 When the revised spec is realizable, the assumptions are pruned: one by one (`never` ones first, each
@@ -199,6 +199,7 @@ class _Game:
         self.parts: dict[Assumption, object] = {}
         self.watches = _watches(spec)
         self.lost: int | None = None
+        self.promised = None    # `promises_kept` before the revision, once needed
 
     def part(self, a: Assumption):
         from .encoding import encode_expr
@@ -244,6 +245,39 @@ class _Game:
         can = bdd.quantify(rho, game.xp)
         still = bdd.quantify(rho & added, game.xp)
         return (can & ~still) == bdd.false and game.env_init != bdd.false
+
+    def promises_kept(self, assumptions):
+        """The initial states from which the environment can keep all its promises with these
+        assumptions: keep its safety and meet every liveness goal A_i infinitely often, whatever
+        legal moves the system makes. The environment's generalized Büchi game, with epre(T) =
+        ¬cpre(¬T) (some legal input after which every legal output reaches T):
+        W = νZ. ∧_i μY. epre((A_i ∧ Z') ∨ Y'). A system whose winning strategy drives the
+        environment out of W wins by making it break its promises (vacuously)."""
+        g = self.with_assumptions(assumptions)
+        bdd, prime = g.bdd, g.prime
+        Z = bdd.true
+        while True:
+            Z_next = Z
+            for A in g.env_goals:
+                target = A & prime(Z_next)
+                Y = bdd.false
+                while True:
+                    Y_next = ~g.cpre(~(target | prime(Y)))
+                    if Y_next == Y:
+                        break
+                    Y = Y_next
+                Z_next = Z_next & Y
+            if Z_next == Z:
+                return g.env_init & g.sys_init & Z
+            Z = Z_next
+
+    def keeps_promises(self, assumptions, candidates) -> bool:
+        """Whether adding `candidates` to `assumptions` leaves the environment able to keep its
+        promises (`promises_kept`) from every initial state where it could before the revision."""
+        if self.promised is None:
+            self.promised = self.promises_kept([])
+        after = self.promises_kept(list(assumptions) + list(candidates))
+        return (self.promised & ~after) == self.game.bdd.false
 
     @cached_property
     def calm_plays(self):
@@ -543,14 +577,17 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
                 tried.update(batch)
                 if not batch:
                     continue
-                if game.keeps_environment_moving(kept, batch):
+                if game.keeps_environment_moving(kept, batch) and game.keeps_promises(kept, batch):
                     accepted = batch
                 else:
                     for c in batch:
-                        if game.keeps_environment_moving(kept + accepted, [c]):
-                            accepted.append(c)
-                        else:
+                        if not game.keeps_environment_moving(kept + accepted, [c]):
                             rejected.append((c, "it leaves the environment no legal move in some state"))
+                        elif not game.keeps_promises(kept + accepted, [c]):
+                            rejected.append((c, "it keeps the environment from meeting its `infinitely often` "
+                                                "assumptions"))
+                        else:
+                            accepted.append(c)
                 if accepted:
                     break
             say(f"iteration {iterations}: {len(candidates)} new candidate(s) from the environment's moves "
@@ -622,7 +659,8 @@ def unmet_goals(spec: Spec, robotics_init: bool = False) -> tuple[int, ...] | No
 def _diagnose(spec: Spec, robotics_init: bool, rejected) -> Diagnostic:
     core = unmet_goals(without_deadlock(spec), robotics_init)
     if core is None:
-        extra = f" ({len(rejected)} candidate(s) would leave the environment no legal move)" if rejected else ""
+        reasons = sorted({reason for _c, reason in rejected})
+        extra = f" ({len(rejected)} candidate(s) rejected: {'; '.join(reasons)})" if rejected else ""
         return Diagnostic.error(
             "E0902", "no deadlock assumption found makes the mission realizable" + extra,
             help="the mission is realizable when nothing blocks the robots; give the robots another way "

@@ -464,3 +464,35 @@ def test_the_hall_exits_toward_the_patrol_rooms_admit_no_further_weakening():
             assert w is None or implies(spec, a.expr(spec), w.expr(spec)), sentence(w)
             trial = [b.formula(spec) for b in r.assumptions if b != a] + ([w.formula(spec)] if w else [])
             assert not synthesize(spec.with_added(env_safety=trial)).realizable, (sentence(a), w and sentence(w))
+
+
+def _promising_ring5(tmp_path):
+    """ring5 with a user assumption on a deadlock input: the environment promises to block rob1
+    infinitely often."""
+    (tmp_path / "ring5.rmap").write_text((EXAMPLES / "ring5" / "ring5.rmap").read_text())
+    text = (EXAMPLES / "ring5" / "ring5.rml").read_text() + "assume infinitely often rob1 is blocked\n"
+    (tmp_path / "m.rml").write_text(text)
+    return compile_spec(tmp_path / "m.rml").spec
+
+
+def test_mined_assumptions_leave_the_environment_able_to_keep_its_promises(tmp_path, monkeypatch):
+    """With `assume infinitely often rob1 is blocked`, mined assumptions that forbid rob1's deadlock
+    wherever the system can keep rob1 let the system win by keeping the environment from its promise
+    (a vacuous strategy). Every candidate is checked against the environment's generalized Büchi
+    game: from every initial state where the environment could keep its promises before the revision
+    it still can with the revised spec. Without that check (the mutation below) the revision ends
+    with a set under which it cannot."""
+    from rmc.compiler import revise as R
+
+    spec = _promising_ring5(tmp_path)
+    r = revise(spec)
+    assert r.realizable and r.assumptions
+    game = R._Game(spec, False)
+    before = game.promises_kept([])
+    assert before != game.game.bdd.false
+    assert (before & ~game.promises_kept(list(r.assumptions))) == game.game.bdd.false
+
+    monkeypatch.setattr(R._Game, "keeps_promises", lambda self, assumptions, candidates: True)
+    unchecked = revise(spec)
+    assert unchecked.realizable
+    assert (before & ~game.promises_kept(list(unchecked.assumptions))) != game.game.bdd.false
