@@ -665,7 +665,8 @@ class Controller:
         ext = planner.local_extent
         return self.blocked.pieces(sorted(allowed), p - ext, p + ext)
 
-    def _away(self, planner: LocalPlanner, p: np.ndarray, region: str, target: str) -> list[tuple[np.ndarray, float]]:
+    def _away(self, planner: LocalPlanner, p: np.ndarray, region: str,
+              target: str) -> list[tuple[np.ndarray, float]]:
         """For each region that the robot is neither in nor sent to and that its centre could reach
         within a step (closer than ε plus one step at top speed): the unit vector n away from it (minus
         the gradient of its signed distance at p) and the speed s toward it from which the robot can
