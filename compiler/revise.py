@@ -1,4 +1,5 @@
-"""Revision of the environment's deadlock assumptions: Algorithm 1 and Eq. (6) (Sect. 4.2; docs/deadlock.md).
+"""Revision of the environment's deadlock assumptions: Algorithm 1 and Eq. (6) (Sect. 4.2;
+docs/deadlock.md).
 
 A driver loop around one BDD game (`_Game`: the spec's game is built once; mined assumptions join it
 as extra environment safety, each translated once). While the game is unrealizable, its *cut
@@ -19,8 +20,9 @@ generalized to "some memory is set" so that every candidate is one of two per tr
 one sentence. `again` candidates are preferred: they are tried first, and `never` ones only when no
 `again` candidate is new. A batch of candidates is kept when it keeps the environment able to move
 (decided in the game; z3 certifies the final set, `consistency`) and able to keep its promises (its
-liveness, `_Game.promises_kept`), and the kept ones are conjoined to the environment's safety. Cut transitions on which no robot of x stays put are not candidates: a
-deadlock there sets no memory, so forbidding it would change nothing.
+liveness, `_Game.promises_kept`), and the kept ones are conjoined to the environment's safety. Cut
+transitions on which no robot of x stays put are not candidates: a deadlock there sets no memory, so
+forbidding it would change nothing.
 
 When the revised spec is realizable, the assumptions are pruned: one by one (`never` ones first, each
 kind in reverse order), each is dropped if the spec stays realizable without it, so every reported
