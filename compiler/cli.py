@@ -436,7 +436,7 @@ def _cmd_export(args) -> int:
     return EXIT_OK
 
 
-def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool, recover=()) -> tuple[object, dict]:
+def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool) -> tuple[object, dict]:
     """Solve, extract what was asked, check every extracted machine; the result and its JSON fields."""
     from .synth import MachineTooLarge, synthesize
 
@@ -444,7 +444,7 @@ def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool, recover=()
     try:
         result = synthesize(spec, robotics_init=args.robotics_init, strategy=strategy,
                             counterstrategy=counterstrategy, max_states=max_states,
-                            max_edges=10 * max_states, recover=tuple(recover))
+                            max_edges=10 * max_states)
     except MachineTooLarge as big:
         raise DiagnosticError(_too_large(big)) from None
     fields = {"realizable": result.realizable, "seconds": round(result.seconds, 6),

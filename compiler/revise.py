@@ -201,7 +201,6 @@ class _Game:
         self.parts: dict[Assumption, object] = {}
         self.watches = _watches(spec)
         self.lost: int | None = None
-        self.promised = None    # `promises_kept` before the revision, once needed
 
     def part(self, a: Assumption):
         from .encoding import encode_expr
@@ -273,11 +272,14 @@ class _Game:
                 return g.env_init & g.sys_init & Z
             Z = Z_next
 
+    @cached_property
+    def promised(self):
+        """`promises_kept` before the revision."""
+        return self.promises_kept([])
+
     def keeps_promises(self, assumptions, candidates) -> bool:
         """Whether adding `candidates` to `assumptions` leaves the environment able to keep its
         promises (`promises_kept`) from every initial state where it could before the revision."""
-        if self.promised is None:
-            self.promised = self.promises_kept([])
         after = self.promises_kept(list(assumptions) + list(candidates))
         return (self.promised & ~after) == self.game.bdd.false
 

@@ -678,12 +678,12 @@ class Controller:
         merely overlaps one (a quadrotor under the floor above) must stay free to move along it."""
         s = planner.settings
         near = s.epsilon + planner.model.max_speed * s.dt
+        h = 1e-4
+        probes = np.vstack([p[None, :], p + np.vstack([np.eye(p.size), -np.eye(p.size)]) * h])
         out = []
         for name in sorted(self._touched(p, near) - {region, target}):
             shape = self.workspace.region(name).shape
-            h = 1e-4
-            steps = np.vstack([np.eye(p.size), -np.eye(p.size)]) * h
-            d = geometry.boundary_distances(shape, np.vstack([p[None, :], p + steps]))
+            d = geometry.boundary_distances(shape, probes)
             grad = (d[1:1 + p.size] - d[1 + p.size:]) / (2 * h)
             norm = float(np.linalg.norm(grad))
             if norm > 1e-9:

@@ -1,7 +1,8 @@
 """The space a robot may not enter, as convex pieces for the local planner's static-obstacle list.
 
 docs/language.md: space covered by no region is not navigable; and a robot executing the
-transition from α to β stays in α ∪ β (the discrete abstraction), so at that moment every other region is an obstacle too.
+transition from α to β stays in α ∪ β (the discrete abstraction), so at that moment every other
+region is an obstacle too.
 `Blocked` cuts a workspace once into convex pieces, each owned by one region, by the map's static
 obstacles, or by no region (walls, floor slabs, and the part of the boundary's bounding box outside a
 boundary that is not a box); `Blocked.pieces` picks the ones a planning step must avoid.
