@@ -606,6 +606,39 @@ def test_warm_start_from_a_stronger_environment_reaches_the_same_fixpoint(s, cut
 
 
 @settings(max_examples=80, deadline=None)
+@given(s=random_specs(), cut=st.integers(0, 3))
+def test_the_safety_game_within_a_stronger_environments_region_bounds_the_winning_region(s, cut):
+    """The system's safety game inside the winning region of a game with more environment safety
+    contains the winning region, and an early stop on it is right (`gr1._safe_within`)."""
+    from rmc.compiler.synth.gr1 import _safe_within
+
+    weak = replace(s, env_safety=s.env_safety[:cut])
+    game = Game.build(weak)
+    strong = game.with_env_safety([game.translate(f.expr) for f in s.env_safety[cut:]])
+    plain = solve(game, stop_early=False)
+    bound = _safe_within(game, solve(strong, stop_early=False).Z, False, {})
+    if bound is None:
+        assert not plain.realizable
+    else:
+        assert (plain.Z & ~bound) == game.bdd.false
+
+
+def test_a_trial_the_environment_wins_by_safety_stops_before_any_goal_pass():
+    """Once the environment may raise `a`, the system must both keep and drop `c`: the safety game
+    loses the initial state and no goal pass runs."""
+    text = ("[INPUT]\na\n[OUTPUT]\nc\n[ENV_INIT]\n! a\n[SYS_INIT]\nc\n[SYS_TRANS]\nc'\n| ! a' ! c'\n"
+            "[SYS_LIVENESS]\nc\n")
+    game = Game.build(read_slugsin(text))
+    strong = game.with_env_safety([game.translate(Not(Next(Var("a"))))])
+    warm = solve(strong, stop_early=False)
+    assert warm.realizable
+    trial = solve(game, warm=warm)
+    assert not trial.realizable and trial.stats["z_iterations"] == 0
+    assert trial.stats["safety_iterations"] == 1
+    assert not solve(game, stop_early=False).realizable
+
+
+@settings(max_examples=80, deadline=None)
 @given(s=random_specs(), cut=st.integers(0, 3), goal=st.integers(0, 2))
 def test_warm_iterates_from_a_stronger_environment_reach_the_same_fixpoint(s, cut, goal):
     """Every νX of the first pass started from the iterates of the game with more env safety (and

@@ -88,6 +88,9 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
     `first_goal` is the system goal processed first in each Z pass (without `rings`): with
     `stop_early`, the goal that lost an initial state in a similar game (`stats["lost_at_goal"]`)
     usually loses it again at once. The order changes the iterates, not the fixpoint.
+    With `stop_early` and a `start`, the goal passes are preceded by the system's safety game within
+    `start` (`_safe_within`), which bounds the winning region and often loses an initial state at
+    once.
     `warm` is a complete solution of the same game with more environment safety, same goals: its
     winning region and νX iterates contain this game's (cpre only shrinks when the environment may
     do more, and every iterate is monotone in cpre, Z and the Y below it), so νZ starts from its Z
@@ -106,6 +109,12 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
         assert warm.complete and warm.rows is not None, "a complete solution warms a solve"
         start = warm.Z if start is None else start & warm.Z
     Z = true if start is None else start
+    if stop_early and start is not None:
+        Z = _safe_within(game, Z, robotics_init, stats)
+        if Z is None:
+            stats["solve_seconds"] = time.perf_counter() - t0
+            stats["stopped_early"] = True
+            return Solution(start, False, False, None, stats)
     order = list(range(len(game.sys_goals)))
     if first_goal is not None and not rings and 0 <= first_goal < len(order):
         order.remove(first_goal)
@@ -179,3 +188,21 @@ def solve(game: Game, *, robotics_init: bool = False, rings: bool = False,
     realizable = initial_ok(game, Z, robotics_init)
     stats["solve_seconds"] = time.perf_counter() - t0
     return Solution(Z, realizable, True, pass_rings if rings else None, stats, previous)
+
+
+def _safe_within(game: Game, Z: Function, robotics_init: bool, stats: dict) -> Function | None:
+    """νS. Z ∧ cpre(S'): the states from which the system can keep within Z forever, or None as soon
+    as that set loses an initial state. The winning region W lies within it whenever W ⊆ Z, since
+    W ⊆ cpre(W') (every νX iterate is a cpre of targets within Z'); so the νZ iteration may start
+    there, and when an initial state is lost the game is. In the trials of a revision, where a weaker
+    assumption lets the environment force a blocked robot out of its moves, this answers a good part
+    of the failing ones for a few cpre steps instead of a goal pass."""
+    stats.setdefault("safety_iterations", 0)
+    while True:
+        stats["safety_iterations"] += 1
+        S = Z & game.cpre(game.prime(Z))
+        if S == Z:
+            return Z
+        if not initial_ok(game, S, robotics_init):
+            return None
+        Z = S
