@@ -174,7 +174,7 @@ def _revise(compiled, args, *, strategy: bool = False):
               "revision_seconds": round(revision.seconds, 6), **forbidden_fields(revision)}
     if revision.problem is not None:
         fields["problem"] = revision.problem.render()
-    fields.update(_machine_fields(result, args))
+    fields.update(_machine_fields(result, args, revision.spec, revision.mined))
     return revision, fields
 
 
@@ -449,7 +449,7 @@ def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool) -> tuple[o
         raise DiagnosticError(_too_large(big)) from None
     fields = {"realizable": result.realizable, "seconds": round(result.seconds, 6),
               "bdd_nodes_peak": result.bdd_nodes_peak}
-    fields.update(_machine_fields(result, args))
+    fields.update(_machine_fields(result, args, spec))
     return result, fields
 
 
@@ -466,9 +466,11 @@ def _too_large(big) -> Diagnostic:
              f"--max-states N (transitions up to 10 N; now {big.max_states:,})")
 
 
-def _machine_fields(result, args) -> dict:
-    """The sizes of a synthesis's explicit machines and the independent checker's verdict on each
-    (unless `--no-check`); a machine the checker rejects is an internal error."""
+def _machine_fields(result, args, spec, recover=()) -> dict:
+    """The sizes of a synthesis's explicit machines and the checkers' verdict on each (unless
+    `--no-check`): the independent checker on the encoded spec, and for a strategy the plain checker
+    on `spec` as well, tolerating on recovery edges the breaking of `recover` only. A machine a
+    checker rejects is an internal error."""
     fields: dict = {}
     for name, machine in (("strategy", result.strategy), ("counterstrategy", result.counterstrategy)):
         if machine is None:
@@ -478,11 +480,21 @@ def _machine_fields(result, args) -> dict:
             from .synth.check import check
 
             report = check(machine)
-            fields[f"{name}_checked"] = report.ok
-            fields["check_seconds"] = round(fields.get("check_seconds", 0.0) + report.seconds, 6)
-            if not report.ok:
+            problems = list(report.problems)
+            seconds = report.seconds
+            if machine is result.strategy:
+                from .synth.plaincheck import check_plain
+
+                plain = check_plain(machine, spec, tuple(recover))
+                problems += [f"(plain) {p}" for p in plain.problems]
+                seconds += plain.seconds
+                if plain.skipped:
+                    fields["check_skipped"] = list(plain.skipped)
+            fields[f"{name}_checked"] = not problems
+            fields["check_seconds"] = round(fields.get("check_seconds", 0.0) + seconds, 6)
+            if problems:
                 raise AssertionError(f"the extracted {name} fails the independent checker: "
-                                     + "; ".join(report.problems[:5]))
+                                     + "; ".join(problems[:5]))
     return fields
 
 

@@ -1,0 +1,337 @@
+"""A second checker of strategies: the explicit machine against the spec *before* its binary encoding,
+with nothing of the solver's (docs/synthesis.md, "The plain checker").
+
+`check.py` translates the bit-encoded spec into BDDs of its own; this module shares neither the
+encoding nor BDDs with the solver. It decodes each node's bits itself (an enumeration `v` with k values
+has bits `v@0.0.<k-1>`, `v@1`, ...; bit 0 least significant; the value is the one at that index of the
+domain, and a code beyond the domain is a problem), evaluates the IR formulas with a plain evaluator on
+numpy arrays (one entry per node, per edge, or per (state, next input) pair), and judges liveness on the
+explicit graph with strongly connected components (scipy). What it checks of a strategy:
+
+1. every initial node satisfies θe ∧ θs; with the default semantics every input allowed by θe has an
+   initial node, with `robotics_init` every state allowed by θe ∧ θs has one;
+2. every edge satisfies ρs; every edge satisfies ρe, or the machine has recovery and the edge breaks
+   only the formulas `recover` names (the mined assumptions), keeping every other assumption;
+3. no node has two successors for one next input, and for every next input that ρe allows a node has
+   a successor with it;
+4. liveness over the edges that keep ρe: for every system goal, no strongly connected set of edges
+   missing it has internal edges meeting every environment goal.
+
+Items 1 (robotics coverage) and 3 enumerate valuations; beyond `MAX_GRID` entries they are left out
+and the report says so (`skipped`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..ir import ENV, And, Const, Eq, Expr, Formula, Iff, Implies, Next, Not, Or, Spec, Var
+from .machine import STRATEGY, Machine
+
+SMALL = 1 << 16        # a group of formulas whose variables have at most this many valuations is tabulated
+MAX_GRID = 60_000_000   # entries of an enumeration (states × next inputs) checked at once
+LIMIT = 20              # problems kept in a report
+
+
+@dataclass(frozen=True)
+class PlainReport:
+    ok: bool
+    problems: tuple[str, ...]
+    skipped: tuple[str, ...]
+    nodes: int
+    edges: int
+    seconds: float
+
+
+class _Values:
+    """Variable values as integer arrays (a Boolean is 0/1, an enumeration its index), current and
+    next; evaluation broadcasts, so current and next may have different shapes."""
+
+    def __init__(self, spec: Spec, current: dict, following: dict):
+        self.domain = {v.name: v.domain for v in spec.variables}
+        self.current, self.following = current, following
+
+    def eval(self, e: Expr, nxt: bool = False):
+        values = self.following if nxt else self.current
+        if isinstance(e, Const):
+            return np.bool_(e.value)
+        if isinstance(e, Var):
+            return values[e.name] == 1
+        if isinstance(e, Eq):
+            return values[e.name] == self.domain[e.name].index(e.value)
+        if isinstance(e, Not):
+            return ~self.eval(e.arg, nxt)
+        if isinstance(e, Next):
+            assert not nxt, "nested Next"
+            return self.eval(e.arg, True)
+        if isinstance(e, And):
+            out = np.bool_(True)
+            for a in e.args:
+                out = out & self.eval(a, nxt)
+            return out
+        if isinstance(e, Or):
+            out = np.bool_(False)
+            for a in e.args:
+                out = out | self.eval(a, nxt)
+            return out
+        if isinstance(e, Implies):
+            return ~self.eval(e.lhs, nxt) | self.eval(e.rhs, nxt)
+        if isinstance(e, Iff):
+            return self.eval(e.lhs, nxt) == self.eval(e.rhs, nxt)
+        raise TypeError(f"internal error: no evaluation of {type(e).__name__}")
+
+    def all(self, formulas, shape) -> np.ndarray:
+        out = np.ones(shape, dtype=bool)
+        for f in formulas:
+            out &= self.eval(f.expr)
+        return out
+
+
+def _bits(var) -> list[str]:
+    if var.domain is None:
+        return [var.name]
+    count = max(1, (len(var.domain) - 1).bit_length())
+    return [f"{var.name}@0.0.{len(var.domain) - 1}"] + [f"{var.name}@{i}" for i in range(1, count)]
+
+
+def _grid(variables) -> dict:
+    """Every valuation of `variables`, as arrays of one row."""
+    sizes = [2 if v.domain is None else len(v.domain) for v in variables]
+    total = int(np.prod(sizes)) if sizes else 1
+    codes = np.arange(total)
+    out = {}
+    for v, size in zip(variables, sizes):
+        out[v.name] = codes % size
+        codes = codes // size
+    return out
+
+
+def _code(variables, values: dict) -> np.ndarray:
+    """The index of each valuation in `_grid(variables)`."""
+    code = 0
+    scale = 1
+    for v in variables:
+        code = code + values[v.name] * scale
+        scale *= 2 if v.domain is None else len(v.domain)
+    return np.asarray(code)
+
+
+def check_plain(machine: Machine, spec: Spec, recover: tuple[Formula, ...] = ()) -> PlainReport:
+    """Check a strategy for `spec` (the spec the machine's bits encode, with enumerations), tolerating
+    on recovery edges the breaking of the env safety formulas in `recover` only."""
+    assert machine.kind == STRATEGY, "the plain checker checks strategies"
+    t0 = time.perf_counter()
+    problems: list[str] = []
+    skipped: list[str] = []
+
+    def problem(text: str) -> None:
+        if len(problems) < LIMIT:
+            problems.append(text)
+
+    n = len(machine.nodes)
+    position = {name: k for k, name in enumerate(machine.variables)}
+    table = np.array([node.valuation for node in machine.nodes], dtype=np.int64).reshape(n, -1)
+    values: dict[str, np.ndarray] = {}
+    for v in spec.variables:
+        names = _bits(v)
+        missing = [b for b in names if b not in position]
+        if missing:
+            problem(f"the machine has no bit {missing[0]} of variable {v.name}")
+            continue
+        code = sum(table[:, position[b]] << i for i, b in enumerate(names))
+        if v.domain is not None and (bad := np.flatnonzero(code >= len(v.domain))).size:
+            problem(f"node {bad[0]}: {v.name} has code {code[bad[0]]}, which stands for no value")
+        values[v.name] = code
+    if problems:
+        return PlainReport(False, tuple(problems), (), n, 0, time.perf_counter() - t0)
+
+    inputs = [v for v in spec.variables if v.owner == ENV]
+    src = np.repeat(np.arange(n), [len(node.successors) for node in machine.nodes])
+    dst = np.array([s for node in machine.nodes for s in node.successors], dtype=np.int64)
+    # nodes that differ only in their memory (rank) are one state
+    _, first, state_of = np.unique(_code(spec.variables, values), return_index=True, return_inverse=True)
+    state_of = state_of.reshape(-1)
+    at_states = {k: a[first] for k, a in values.items()}
+    at_nodes = _Values(spec, values, values)
+
+    def on_edges(formulas) -> np.ndarray:
+        return _on_edges(spec, values, src, dst, formulas)
+
+    # 1. initial nodes
+    init = np.array(machine.initial, dtype=np.int64)
+    holds = at_nodes.all(spec.env_init + spec.sys_init, (n,))[init]
+    for k in np.flatnonzero(~holds)[:3]:
+        problem(f"initial node {init[k]} breaks the initial condition")
+    if machine.robotics_init:
+        everything = list(spec.variables)
+        if np.prod([2 if v.domain is None else len(v.domain) for v in everything], dtype=float) > MAX_GRID:
+            skipped.append("coverage of the initial states (too many valuations to enumerate)")
+        else:
+            grid = _grid(everything)
+            allowed = _Values(spec, grid, grid).all(spec.env_init + spec.sys_init, grid[everything[0].name].shape)
+            have = np.zeros(allowed.shape, dtype=bool)
+            have[_code(everything, {k: a[init] for k, a in values.items()})] = True
+            if (missing := np.flatnonzero(allowed & ~have)).size:
+                problem(f"{missing.size} initial state(s) allowed by θe ∧ θs have no initial node")
+    else:
+        grid = _grid(inputs)
+        allowed = _Values(spec, grid, grid).all(spec.env_init, grid[inputs[0].name].shape if inputs else ())
+        have = np.zeros(np.shape(allowed) or (1,), dtype=bool)
+        have[_code(inputs, {k: a[init] for k, a in values.items()})] = True
+        if (missing := np.flatnonzero(np.atleast_1d(allowed) & ~have)).size:
+            problem(f"{missing.size} initial input(s) allowed by θe have no initial node")
+
+    # 2. safety on every edge
+    sys_ok = on_edges(spec.sys_safety)
+    for k in np.flatnonzero(~sys_ok)[:3]:
+        problem(f"edge {src[k]} → {dst[k]} breaks the system's safety")
+    mined = set(recover)
+    kept = [f for f in spec.env_safety if f not in mined]
+    env_ok = on_edges(spec.env_safety)
+    user_ok = on_edges(kept) if mined else env_ok
+    broken = np.flatnonzero(~env_ok & ~(user_ok if machine.recovery else np.zeros_like(env_ok)))
+    for k in broken[:3]:
+        problem(f"edge {src[k]} → {dst[k]} answers an input the environment's "
+                + ("own assumptions" if machine.recovery else "assumptions") + " forbid")
+
+    # 3. one successor per next input, and one for every input ρe allows
+    size = int(np.prod([2 if v.domain is None else len(v.domain) for v in inputs], dtype=np.int64))
+    code = _code(inputs, {v.name: values[v.name][dst] for v in inputs}) if inputs else np.zeros_like(dst)
+    pair = src * size + code
+    ordered = np.sort(pair)
+    if (ordered[1:] == ordered[:-1]).any():
+        problem("a node has two successors for the same next input")
+    legal = _legal_inputs(spec, inputs, at_states, first.size)
+    if legal is None:
+        skipped.append("completeness (too many states × next inputs to enumerate)")
+    else:
+        answered = np.zeros(n, dtype=np.int64)
+        np.add.at(answered, src[env_ok], 1)
+        for u in np.flatnonzero(answered != legal[state_of])[:3]:
+            problem(f"node {u} has no successor for some next input the environment may give")
+
+    # 4. liveness on the edges that keep the assumptions
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    keep = env_ok
+    env_goals = [on_edges([f]) & keep for f in spec.env_liveness] or [keep]
+    for j, g in enumerate(spec.sys_liveness):
+        missing_goal = keep & ~on_edges([g])
+        s, d = src[missing_goal], dst[missing_goal]
+        graph = csr_matrix((np.ones(s.size, dtype=np.int8), (s, d)), shape=(n, n))
+        _, component = connected_components(graph, directed=True, connection="strong")
+        inside = component[s] == component[d]
+        covered = np.ones(n, dtype=bool)
+        for a in env_goals:
+            met = np.zeros(n, dtype=bool)
+            met[component[s[inside & a[missing_goal]]]] = True
+            covered &= met
+        if covered.any():
+            problem(f"system goal {j + 1} can be missed forever on a cycle that meets every environment goal "
+                    f"(nodes {np.flatnonzero(component == component[np.flatnonzero(covered)[0]])[:8].tolist()})")
+    return PlainReport(not problems, tuple(problems), tuple(skipped), n, int(dst.size), time.perf_counter() - t0)
+
+
+def _next_names(e: Expr, under: bool = False) -> set[str]:
+    if isinstance(e, (Var, Eq)):
+        return {e.name} if under else set()
+    if isinstance(e, Const):
+        return set()
+    inner = under or isinstance(e, Next)
+    return set().union(*(_next_names(c, inner) for c in e.children()))
+
+
+def _legal_inputs(spec: Spec, inputs, states: dict, count: int) -> np.ndarray | None:
+    """For each state, how many next inputs ρe allows. The conjuncts of ρe are grouped by the next
+    inputs they constrain (connected when they share one), and the count is the product of the counts
+    of the groups, each enumerated over its own inputs only; None when a group is too large."""
+    names = {v.name for v in inputs}
+    groups: list[tuple[set[str], list[Formula]]] = []
+    for f in spec.env_safety:
+        mentioned = _next_names(f.expr)
+        assert mentioned <= names, "internal error: env safety about the system's next values"
+        merged = (set(mentioned), [f])
+        for group in [g for g in groups if g[0] & mentioned or not mentioned and not g[0]]:
+            groups.remove(group)
+            merged = (merged[0] | group[0], merged[1] + group[1])
+        groups.append(merged)
+    total = np.ones(count, dtype=np.int64)
+    for support, formulas in groups:
+        variables = [v for v in inputs if v.name in support]
+        grid = _grid(variables)
+        width = next(iter(grid.values())).size if grid else 1
+        if count * width > MAX_GRID:
+            return None
+        shape = (count, width)
+        values = _Values(spec, {k: a[:, None] for k, a in states.items()},
+                         {k: a[None, :] for k, a in grid.items()})
+        total *= values.all(formulas, shape).sum(axis=1)
+    unconstrained = [v for v in inputs if not any(v.name in g[0] for g in groups)]
+    for v in unconstrained:
+        total *= 2 if v.domain is None else len(v.domain)
+    return total
+
+
+def _support(e: Expr, under: bool = False) -> set[tuple[str, bool]]:
+    """The (variable, next?) pairs an expression reads."""
+    if isinstance(e, (Var, Eq)):
+        return {(e.name, under)}
+    if isinstance(e, Const):
+        return set()
+    inner = under or isinstance(e, Next)
+    return set().union(*(_support(c, inner) for c in e.children()))
+
+
+def _on_edges(spec: Spec, values: dict, src: np.ndarray, dst: np.ndarray, formulas) -> np.ndarray:
+    """The conjunction of `formulas` on every edge (src → dst): formulas that read the same few
+    variables are tabulated once over the valuations of those variables, and each edge looks its
+    entry up by a code made of one part per node at each end."""
+    domains = {v.name: v for v in spec.variables}
+
+    def valuations(support) -> float:
+        return float(np.prod([2 if domains[name].domain is None else len(domains[name].domain)
+                              for name, _ in support], dtype=float))
+
+    # formulas go together while the variables they read together have few valuations
+    groups: list[tuple[frozenset, list[Formula]]] = []
+    for f in sorted(formulas, key=lambda f: valuations(_support(f.expr))):
+        support = frozenset(_support(f.expr))
+        for k, (joint, group) in enumerate(groups):
+            if valuations(joint | support) <= SMALL:
+                groups[k] = (joint | support, group + [f])
+                break
+        else:
+            groups.append((support, [f]))
+    out = np.ones(src.size, dtype=bool)
+    for support, group in groups:
+        keys = sorted(support, key=lambda key: (key[1], key[0]))
+        widths = [2 if domains[name].domain is None else len(domains[name].domain) for name, _ in keys]
+        if valuations(support) > SMALL:
+            names = {name for name, _ in keys}
+            direct = _Values(spec, {k: values[k][src] for k in names}, {k: values[k][dst] for k in names})
+            out &= np.broadcast_to(direct.all(group, src.shape), src.shape)
+            continue
+        codes = np.arange(int(np.prod(widths, dtype=np.int64)))
+        current, following = {}, {}
+        here = np.zeros(len(next(iter(values.values()))), dtype=np.int32)
+        there = np.zeros_like(here)
+        scale = 1
+        for (name, nxt), width in zip(keys, widths):
+            (following if nxt else current)[name] = codes // scale % width
+            if nxt:
+                there += values[name] * scale
+            else:
+                here += values[name] * scale
+            scale *= width
+        table = _Values(spec, current, following).all(group, codes.shape)
+        if not any(nxt for _, nxt in keys):
+            out &= table[here][src]
+        elif all(nxt for _, nxt in keys):
+            out &= table[there][dst]
+        else:
+            out &= table[here[src] + there[dst]]
+    return out

@@ -1,0 +1,142 @@
+"""The plain checker (`synth/plaincheck.py`): strategies against the spec before its binary encoding.
+
+Each mutation the checker exists for is applied and caught: a wrong binary encoding (which the BDD
+checker, reading the same encoding, cannot see), a dropped transition, and a recovery edge that breaks
+an assumption the user wrote rather than a mined one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+from rmc.compiler import encoding
+from rmc.compiler.driver import compile_spec
+from rmc.compiler.revise import revise
+from rmc.compiler.synth import synthesize
+from rmc.compiler.synth.check import check
+from rmc.compiler.synth.plaincheck import _bits, check_plain
+from conftest import EXAMPLES
+
+RING5 = EXAMPLES / "ring5" / "ring5.rml"
+EXAMPLE1 = EXAMPLES / "example1" / "example1.rml"
+
+
+@pytest.fixture(scope="module")
+def revised():
+    revision = revise(compile_spec(RING5).spec, strategy=True)
+    assert revision.realizable and revision.synthesis.strategy.recovery
+    return revision
+
+
+def test_a_revised_strategy_with_recovery_passes(revised):
+    report = check_plain(revised.synthesis.strategy, revised.spec, revised.mined)
+    assert report.ok, report.problems
+    assert not report.skipped
+    assert report.edges == sum(len(n.successors) for n in revised.synthesis.strategy.nodes)
+
+
+def test_recovery_edges_are_judged_against_the_mined_assumptions_only(revised):
+    """The machine has edges that break mined assumptions (its recovery); without naming those
+    assumptions as mined, the same edges are rejected."""
+    report = check_plain(revised.synthesis.strategy, revised.spec, ())
+    assert not report.ok
+    assert any("forbid" in p for p in report.problems)
+
+
+def test_a_wrong_binary_encoding_is_caught(monkeypatch):
+    """Values numbered from the other end (value i gets the code of k-1-i): the BDD checker, which reads
+    the machine through that same encoding, passes it; the plain checker decodes the bits by the
+    documented layout and finds the machine wrong."""
+    spec = compile_spec(EXAMPLE1).spec
+    right = encoding.value_bits
+
+    def flipped(var, value):
+        return right(var, var.domain[len(var.domain) - 1 - var.index(value)])
+
+    monkeypatch.setattr(encoding, "value_bits", flipped)
+    machine = synthesize(spec, strategy=True).strategy
+    assert check(machine).ok
+    monkeypatch.undo()
+    assert check_plain(synthesize(spec, strategy=True).strategy, spec).ok
+    report = check_plain(machine, spec)
+    assert not report.ok
+    assert any("initial" in p for p in report.problems)
+
+
+def test_a_dropped_transition_is_caught(revised):
+    machine = revised.synthesis.strategy
+    k = next(i for i, n in enumerate(machine.nodes) if len(n.successors) > 1)
+    nodes = list(machine.nodes)
+    nodes[k] = replace(nodes[k], successors=nodes[k].successors[1:])
+    report = check_plain(replace(machine, nodes=tuple(nodes)), revised.spec, revised.mined)
+    assert not report.ok
+    assert any(p.startswith(f"node {k} has no successor") for p in report.problems)
+
+
+def test_a_recovery_edge_that_breaks_a_users_assumption_is_caught(revised):
+    """An edge to a node where a robot has jumped to a region its motion cannot reach (the motion
+    encoding's ψe is an assumption of the user's mission, not a mined one)."""
+    machine, spec = revised.synthesis.strategy, revised.spec
+    robot = spec.motion.robots[0]
+    region = next(v for v in spec.variables if v.name == robot.region)
+    position = {name: i for i, name in enumerate(machine.variables)}
+
+    def region_of(node) -> int:
+        return sum(node.valuation[position[b]] << i for i, b in enumerate(_bits(region)))
+
+    far = {a: [b for b in spec.motion.regions if b not in spec.motion.adj(a)] for a in spec.motion.regions}
+    for k, node in enumerate(machine.nodes):
+        here = region.domain[region_of(node)]
+        targets = [j for j, other in enumerate(machine.nodes)
+                   if region.domain[region_of(other)] in far[here]]
+        if targets and node.successors:
+            break
+    else:
+        pytest.fail("no node has a region out of reach")
+    nodes = list(machine.nodes)
+    nodes[k] = replace(node, successors=node.successors[:-1] + (targets[0],))
+    report = check_plain(replace(machine, nodes=tuple(nodes)), spec, revised.mined)
+    assert not report.ok
+    assert any(f"edge {k} → {targets[0]} answers an input the environment's own assumptions forbid" in p
+               for p in report.problems)
+
+
+def test_a_missed_goal_on_a_cycle_is_caught():
+    """A machine that loops without ever meeting the system's goal, while the environment meets its own."""
+    from rmc.compiler.ir import ENV, SYS, Formula, Spec, Var, Variable
+    from rmc.compiler.synth.machine import Machine, Node
+
+    spec = Spec("loop", (Variable("r", ENV), Variable("g", SYS)), sys_liveness=(Formula(Var("g")),))
+    good = Machine("strategy", spec, ("r",), ("g",),
+                   (Node((False, True), (0,), (0, 1)), Node((True, True), (0,), (0, 1))), (0, 1))
+    assert check_plain(good, spec).ok
+    bad = replace(good, nodes=tuple(replace(n, valuation=(n.valuation[0], False)) for n in good.nodes))
+    report = check_plain(bad, spec)
+    assert not report.ok and any("system goal 1" in p for p in report.problems)
+    assert not check(bad).ok
+
+
+def test_a_code_that_stands_for_no_value_is_caught(revised):
+    machine, spec = revised.synthesis.strategy, revised.spec
+    region = next(v for v in spec.variables if v.name == spec.motion.robots[0].region)
+    if len(region.domain) == 1 << len(_bits(region)):
+        pytest.skip("every code is a value")
+    position = {name: i for i, name in enumerate(machine.variables)}
+    valuation = list(machine.nodes[0].valuation)
+    for b in _bits(region):
+        valuation[position[b]] = True
+    nodes = (replace(machine.nodes[0], valuation=tuple(valuation)),) + machine.nodes[1:]
+    report = check_plain(replace(machine, nodes=nodes), spec, revised.mined)
+    assert not report.ok and "stands for no value" in report.problems[0]
+
+
+def test_both_checkers_pass_a_strategy_without_recovery():
+    """example1 is realizable as it stands: its strategy has no recovery, and both checkers pass it."""
+    spec = compile_spec(EXAMPLE1).spec
+    result = synthesize(spec, strategy=True)
+    assert check(result.strategy).ok
+    assert not result.strategy.recovery
+    report = check_plain(result.strategy, spec)
+    assert report.ok, report.problems
