@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import replace
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from rmc.compiler import encoding
 from rmc.compiler.driver import compile_spec
@@ -18,6 +20,7 @@ from rmc.compiler.synth import synthesize
 from rmc.compiler.synth.check import check
 from rmc.compiler.synth.plaincheck import _bits, check_plain
 from conftest import EXAMPLES
+from test_synth import random_enum_specs, random_specs
 
 RING5 = EXAMPLES / "ring5" / "ring5.rml"
 EXAMPLE1 = EXAMPLES / "example1" / "example1.rml"
@@ -138,5 +141,16 @@ def test_both_checkers_pass_a_strategy_without_recovery():
     result = synthesize(spec, strategy=True)
     assert check(result.strategy).ok
     assert not result.strategy.recovery
+    report = check_plain(result.strategy, spec)
+    assert report.ok, report.problems
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(spec=st.one_of(random_specs(), random_enum_specs()), robotics=st.booleans())
+def test_every_extracted_strategy_of_a_random_spec_passes_both_checkers(spec, robotics):
+    result = synthesize(spec, robotics_init=robotics, strategy=True)
+    if result.strategy is None:
+        return
+    assert check(result.strategy).ok
     report = check_plain(result.strategy, spec)
     assert report.ok, report.problems

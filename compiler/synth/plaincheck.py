@@ -133,7 +133,7 @@ def check_plain(machine: Machine, spec: Spec, recover: tuple[Formula, ...] = ())
 
     n = len(machine.nodes)
     position = {name: k for k, name in enumerate(machine.variables)}
-    table = np.array([node.valuation for node in machine.nodes], dtype=np.int64).reshape(n, -1)
+    table = np.array([node.valuation for node in machine.nodes], dtype=np.int64).reshape(n, len(machine.variables))
     values: dict[str, np.ndarray] = {}
     for v in spec.variables:
         names = _bits(v)
