@@ -1,0 +1,40 @@
+"""The tables of docs/ that a script writes stay what the script computes now: every deterministic
+column is recomputed for the small missions and compared with the docs (times are not compared)."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import pytest
+
+from conftest import REPO
+
+
+def _script(name: str):
+    spec = importlib.util.spec_from_file_location(f"bench_{name}", REPO / "bench" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _without_time(line: str) -> str:
+    return line.rsplit("|", 2)[0]
+
+
+revision = _script("revision")
+DOC = (REPO / "docs" / "deadlock.md").read_text(encoding="utf-8").splitlines()
+
+
+def test_the_results_table_is_the_scripts():
+    start = DOC.index(revision.HEADER.splitlines()[0])
+    assert DOC[start + 1] == revision.HEADER.splitlines()[1]
+    rows = [line for line in DOC[start + 2:start + 2 + len(revision.MISSIONS)]]
+    assert [r.split("`")[1] for r in rows] == list(revision.MISSIONS), "one row per mission, in order"
+
+
+@pytest.mark.parametrize("mission", ["tests/data/corridor/corridor.rml",
+                                     "tests/data/corridor/corridor_no_obstacles.rml",
+                                     "examples/example1/example1.rml", "examples/ring5/ring5.rml"])
+def test_the_results_table_has_todays_deterministic_columns(mission):
+    documented = next(line for line in DOC if line.startswith(f"| `{mission}`"))
+    assert _without_time(revision.row(revision.measure(mission))) == _without_time(documented)
