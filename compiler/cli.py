@@ -468,9 +468,9 @@ def _too_large(big) -> Diagnostic:
 
 def _machine_fields(result, args, spec, recover=()) -> dict:
     """The sizes of a synthesis's explicit machines and the checkers' verdict on each (unless
-    `--no-check`): the independent checker on the encoded spec, and for a strategy the plain checker
-    on `spec` as well, tolerating on recovery edges the breaking of `recover` only. A machine a
-    checker rejects is an internal error."""
+    `--no-check`): the independent checker on the encoded spec and the plain checker on `spec`, which
+    tolerates on a strategy's recovery edges the breaking of `recover` only. A machine a checker
+    rejects is an internal error."""
     fields: dict = {}
     for name, machine in (("strategy", result.strategy), ("counterstrategy", result.counterstrategy)):
         if machine is None:
@@ -482,14 +482,13 @@ def _machine_fields(result, args, spec, recover=()) -> dict:
             report = check(machine)
             problems = list(report.problems)
             seconds = report.seconds
-            if machine is result.strategy:
-                from .synth.plaincheck import check_plain
+            from .synth.plaincheck import check_plain
 
-                plain = check_plain(machine, spec, tuple(recover))
-                problems += [f"(plain) {p}" for p in plain.problems]
-                seconds += plain.seconds
-                if plain.skipped:
-                    fields["check_skipped"] = list(plain.skipped)
+            plain = check_plain(machine, spec, tuple(recover) if machine is result.strategy else ())
+            problems += [f"(plain) {p}" for p in plain.problems]
+            seconds += plain.seconds
+            if plain.skipped:
+                fields.setdefault("check_skipped", []).extend(plain.skipped)
             fields[f"{name}_checked"] = not problems
             fields["check_seconds"] = round(fields.get("check_seconds", 0.0) + seconds, 6)
             if problems:

@@ -145,12 +145,54 @@ def test_both_checkers_pass_a_strategy_without_recovery():
     assert report.ok, report.problems
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(spec=st.one_of(random_specs(), random_enum_specs()), robotics=st.booleans())
-def test_every_extracted_strategy_of_a_random_spec_passes_both_checkers(spec, robotics):
-    result = synthesize(spec, robotics_init=robotics, strategy=True)
-    if result.strategy is None:
-        return
-    assert check(result.strategy).ok
-    report = check_plain(result.strategy, spec)
+def test_every_machine_extracted_from_a_random_spec_passes_both_checkers(spec, robotics):
+    """The strategy of a realizable spec, the counterstrategy of an unrealizable one."""
+    result = synthesize(spec, robotics_init=robotics, strategy=True, counterstrategy=True)
+    machine = result.strategy if result.realizable else result.counterstrategy
+    assert check(machine).ok
+    report = check_plain(machine, spec)
     assert report.ok, report.problems
+
+
+@pytest.fixture(scope="module")
+def counter():
+    spec = compile_spec(RING5).spec
+    machine = synthesize(spec, counterstrategy=True).counterstrategy
+    assert machine is not None
+    return machine, spec
+
+
+def test_a_counterstrategy_passes_and_a_dropped_answer_is_caught(counter):
+    machine, spec = counter
+    assert check_plain(machine, spec).ok
+    k = next(i for i, n in enumerate(machine.nodes) if len(n.successors) > 1)
+    nodes = list(machine.nodes)
+    nodes[k] = replace(nodes[k], successors=nodes[k].successors[1:])
+    report = check_plain(replace(machine, nodes=tuple(nodes)), spec)
+    assert not report.ok and report.problems[0].startswith(f"node {k} lists")
+
+
+def test_a_counterstrategy_move_the_assumptions_forbid_is_caught(counter):
+    """A node given the move of another node from which a robot could not get there in one step."""
+    machine, spec = counter
+    robot = spec.motion.robots[0]
+    region = next(v for v in spec.variables if v.name == robot.region)
+    position = {name: i for i, name in enumerate(machine.inputs)}
+
+    def moved_to(node) -> str:
+        return region.domain[sum(node.env_move[position[b]] << i for i, b in enumerate(_bits(region)))]
+
+    here = {name: i for i, name in enumerate(machine.variables)}
+    for k, node in enumerate(machine.nodes):
+        at = region.domain[sum(node.valuation[here[b]] << i for i, b in enumerate(_bits(region)))]
+        other = next((o for o in machine.nodes if moved_to(o) not in spec.motion.adj(at)), None)
+        if other is not None:
+            break
+    else:
+        pytest.fail("every move stays within reach")
+    nodes = list(machine.nodes)
+    nodes[k] = replace(node, env_move=other.env_move)
+    report = check_plain(replace(machine, nodes=tuple(nodes)), spec)
+    assert f"the move of node {k} breaks the environment's assumptions" in report.problems

@@ -1,5 +1,5 @@
-"""A second checker of strategies: the explicit machine against the spec *before* its binary encoding,
-with nothing of the solver's (docs/synthesis.md, "The plain checker").
+"""A second checker of explicit machines: strategies and counterstrategies against the spec *before*
+its binary encoding, with nothing of the solver's (docs/synthesis.md, "The plain checker").
 
 `check.py` translates the bit-encoded spec into BDDs of its own; this module shares neither the
 encoding nor BDDs with the solver. It decodes each node's bits itself (an enumeration `v` with k values
@@ -17,8 +17,13 @@ explicit graph with strongly connected components (scipy). What it checks of a s
 4. liveness over the edges that keep ρe: for every system goal, no strongly connected set of edges
    missing it has internal edges meeting every environment goal.
 
-Items 1 (robotics coverage) and 3 enumerate valuations; beyond `MAX_GRID` entries they are left out
-and the report says so (`skipped`).
+Of a counterstrategy: its initial input satisfies θe and its initial nodes are exactly the outputs θs
+allows with it (with `robotics_init`, initial nodes satisfy θe ∧ θs); every node's move satisfies ρe,
+its successors follow that move, satisfy ρs and are every answer ρs allows, once each; no cycle misses
+an environment goal, and none meets every system goal.
+
+Coverage and completeness enumerate valuations (per group of conjuncts that read the same free
+variables); beyond `MAX_GRID` entries they are left out and the report says so (`skipped`).
 """
 
 from __future__ import annotations
@@ -120,9 +125,9 @@ def _code(variables, values: dict) -> np.ndarray:
 
 
 def check_plain(machine: Machine, spec: Spec, recover: tuple[Formula, ...] = ()) -> PlainReport:
-    """Check a strategy for `spec` (the spec the machine's bits encode, with enumerations), tolerating
-    on recovery edges the breaking of the env safety formulas in `recover` only."""
-    assert machine.kind == STRATEGY, "the plain checker checks strategies"
+    """Check a strategy or a counterstrategy for `spec` (the spec the machine's bits encode, with
+    enumerations); on the recovery edges of a strategy, tolerate the breaking of the env safety
+    formulas in `recover` only."""
     t0 = time.perf_counter()
     problems: list[str] = []
     skipped: list[str] = []
@@ -134,8 +139,21 @@ def check_plain(machine: Machine, spec: Spec, recover: tuple[Formula, ...] = ())
     n = len(machine.nodes)
     position = {name: k for k, name in enumerate(machine.variables)}
     table = np.array([node.valuation for node in machine.nodes], dtype=np.int64).reshape(n, len(machine.variables))
+    values = _decode(spec, position, table, problem, "node")
+    if problems:
+        return PlainReport(False, tuple(problems), (), n, 0, time.perf_counter() - t0)
+    check = _strategy if machine.kind == STRATEGY else _counterstrategy
+    edges = check(machine, spec, values, recover, problem, skipped)
+    return PlainReport(not problems, tuple(problems), tuple(skipped), n, edges, time.perf_counter() - t0)
+
+
+def _decode(spec: Spec, position: dict, table: np.ndarray, problem, what: str,
+            only: set[str] | None = None) -> dict[str, np.ndarray]:
+    """The value (index) of every variable of `spec` (or of those in `only`) in each row of bits."""
     values: dict[str, np.ndarray] = {}
     for v in spec.variables:
+        if only is not None and v.name not in only:
+            continue
         names = _bits(v)
         missing = [b for b in names if b not in position]
         if missing:
@@ -143,11 +161,13 @@ def check_plain(machine: Machine, spec: Spec, recover: tuple[Formula, ...] = ())
             continue
         code = sum(table[:, position[b]] << i for i, b in enumerate(names))
         if v.domain is not None and (bad := np.flatnonzero(code >= len(v.domain))).size:
-            problem(f"node {bad[0]}: {v.name} has code {code[bad[0]]}, which stands for no value")
+            problem(f"{what} {bad[0]}: {v.name} has code {code[bad[0]]}, which stands for no value")
         values[v.name] = code
-    if problems:
-        return PlainReport(False, tuple(problems), (), n, 0, time.perf_counter() - t0)
+    return values
 
+
+def _strategy(machine: Machine, spec: Spec, values: dict, recover, problem, skipped) -> int:
+    n = len(machine.nodes)
     inputs = [v for v in spec.variables if v.owner == ENV]
     src = np.repeat(np.arange(n), [len(node.successors) for node in machine.nodes])
     dst = np.array([s for node in machine.nodes for s in node.successors], dtype=np.int64)
@@ -204,7 +224,8 @@ def check_plain(machine: Machine, spec: Spec, recover: tuple[Formula, ...] = ())
     ordered = np.sort(pair)
     if (ordered[1:] == ordered[:-1]).any():
         problem("a node has two successors for the same next input")
-    legal = _legal_inputs(spec, inputs, at_states, first.size)
+    legal = _count_next(spec, spec.env_safety, inputs, {k: a[:, None] for k, a in at_states.items()}, {},
+                        first.size)
     if legal is None:
         skipped.append("completeness (too many states × next inputs to enumerate)")
     else:
@@ -233,46 +254,149 @@ def check_plain(machine: Machine, spec: Spec, recover: tuple[Formula, ...] = ())
         if covered.any():
             problem(f"system goal {j + 1} can be missed forever on a cycle that meets every environment goal "
                     f"(nodes {np.flatnonzero(component == component[np.flatnonzero(covered)[0]])[:8].tolist()})")
-    return PlainReport(not problems, tuple(problems), tuple(skipped), n, int(dst.size), time.perf_counter() - t0)
+    return int(dst.size)
 
 
-def _next_names(e: Expr, under: bool = False) -> set[str]:
-    if isinstance(e, (Var, Eq)):
-        return {e.name} if under else set()
-    if isinstance(e, Const):
-        return set()
-    inner = under or isinstance(e, Next)
-    return set().union(*(_next_names(c, inner) for c in e.children()))
+def _counterstrategy(machine: Machine, spec: Spec, values: dict, recover, problem, skipped) -> int:
+    """The promises of a counterstrategy (`machine.py`): initial nodes, a legal environment move at
+    every node, every legal answer of the system listed, every run meeting every environment goal and
+    missing some system goal forever."""
+    n = len(machine.nodes)
+    inputs = [v for v in spec.variables if v.owner == ENV]
+    outputs = [v for v in spec.variables if v.owner != ENV]
+    input_names = {v.name for v in inputs}
+    position = {name: k for k, name in enumerate(machine.inputs)}
+
+    def moves(rows, what):
+        return _decode(spec, position, np.array(rows, dtype=np.int64).reshape(len(rows), len(machine.inputs)),
+                       problem, what, input_names)
+
+    lacking = [k for k, node in enumerate(machine.nodes) if node.env_move is None]
+    for k in lacking[:3]:
+        problem(f"node {k} has no move of the environment")
+    if lacking:
+        return 0
+    move = moves([node.env_move for node in machine.nodes], "the move of node")
+    src = np.repeat(np.arange(n), [len(node.successors) for node in machine.nodes])
+    dst = np.array([s for node in machine.nodes for s in node.successors], dtype=np.int64)
+    at_nodes = _Values(spec, values, {**values, **move})
+    init = np.array(machine.initial, dtype=np.int64)
+
+    # initial nodes
+    if machine.robotics_init:
+        if init.size == 0:
+            problem("no initial node")
+        holds = at_nodes.all(spec.env_init + spec.sys_init, (n,))[init]
+        for k in np.flatnonzero(~holds)[:3]:
+            problem(f"initial node {init[k]} breaks the initial condition")
+    else:
+        if machine.initial_input is None:
+            problem("no initial input")
+            return 0
+        x0 = moves([machine.initial_input], "the initial input")
+        if not bool(np.all(_Values(spec, x0, x0).all(spec.env_init, (1,)))):
+            problem("the initial input breaks θe")
+        for k in init:
+            if any(values[v.name][k] != x0[v.name][0] for v in inputs):
+                problem(f"initial node {k} does not have the initial input")
+                break
+        holds = at_nodes.all(spec.sys_init, (n,))[init]
+        for k in np.flatnonzero(~holds)[:3]:
+            problem(f"initial node {init[k]} breaks θs")
+        answers = _count_next(spec, spec.sys_init, outputs, {k: a[:, None] for k, a in x0.items()}, {}, 1,
+                              current_values=True)
+        if answers is None:
+            skipped.append("coverage of the initial outputs (too many valuations to enumerate)")
+        elif np.unique(_code(outputs, {v.name: values[v.name][init] for v in outputs})).size != answers[0]:
+            problem("the initial nodes are not every output θs allows with the initial input")
+
+    # the environment's moves and the system's answers
+    legal = at_nodes.all(spec.env_safety, (n,))
+    for k in np.flatnonzero(~legal)[:3]:
+        problem(f"the move of node {k} breaks the environment's assumptions")
+    for k in np.flatnonzero(np.any([values[v.name][dst] != move[v.name][src] for v in inputs], axis=0)
+                            if inputs else np.zeros(dst.size, dtype=bool))[:3]:
+        problem(f"edge {src[k]} → {dst[k]} does not follow the environment's move")
+    sys_ok = _on_edges(spec, values, src, dst, spec.sys_safety)
+    for k in np.flatnonzero(~sys_ok)[:3]:
+        problem(f"edge {src[k]} → {dst[k]} is no legal answer of the system")
+    size = int(np.prod([2 if v.domain is None else len(v.domain) for v in outputs], dtype=float))
+    pair = src * size + _code(outputs, {v.name: values[v.name][dst] for v in outputs})
+    ordered = np.sort(pair)
+    if (ordered[1:] == ordered[:-1]).any():
+        problem("a node lists the same answer twice")
+    answers = _count_next(spec, spec.sys_safety, outputs, {k: a[:, None] for k, a in values.items()},
+                          {k: a[:, None] for k, a in move.items()}, n)
+    if answers is None:
+        skipped.append("completeness of the answers (too many valuations to enumerate)")
+    else:
+        listed = np.bincount(src, minlength=n)
+        for u in np.flatnonzero(listed != answers)[:3]:
+            problem(f"node {u} lists {listed[u]} answer(s) of the system, the system has {answers[u]}")
+
+    # liveness: no cycle misses an environment goal, none meets every system goal
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    def components(mask):
+        s, d = src[mask], dst[mask]
+        graph = csr_matrix((np.ones(s.size, dtype=np.int8), (s, d)), shape=(n, n))
+        _, component = connected_components(graph, directed=True, connection="strong")
+        return s, d, component
+
+    everything = np.ones(dst.size, dtype=bool)
+    for i, a in enumerate(spec.env_liveness):
+        s, d, component = components(~_on_edges(spec, values, src, dst, [a]))
+        if (component[s] == component[d]).any():
+            problem(f"a cycle misses environment goal {i + 1}")
+    s, d, component = components(everything)
+    inside = component[s] == component[d]
+    covered = np.zeros(n, dtype=bool)
+    covered[component[s[inside]]] = True
+    for g in spec.sys_liveness:
+        met = np.zeros(n, dtype=bool)
+        met[component[s[inside & _on_edges(spec, values, src, dst, [g])]]] = True
+        covered &= met
+    if covered.any():
+        problem("a cycle meets every system goal")
+    return int(dst.size)
 
 
-def _legal_inputs(spec: Spec, inputs, states: dict, count: int) -> np.ndarray | None:
-    """For each state, how many next inputs ρe allows. The conjuncts of ρe are grouped by the next
-    inputs they constrain (connected when they share one), and the count is the product of the counts
-    of the groups, each enumerated over its own inputs only; None when a group is too large."""
-    names = {v.name for v in inputs}
+def _count_next(spec: Spec, formulas, free, current: dict, fixed: dict, count: int, *,
+                current_values: bool = False) -> np.ndarray | None:
+    """For each of `count` entries, how many valuations of the variables `free` satisfy `formulas`
+    (their next values, or with `current_values` their current ones), the other variables given by
+    `current` (current values) and `fixed` (next values), arrays of one column. The formulas are
+    grouped by the free variables they read (connected when they share one), and the count is the
+    product of the counts of the groups, each enumerated over its own variables only; None when a
+    group is too large."""
+    now = current_values
+    names = {v.name for v in free}
+
+    def reads(f) -> set[str]:
+        return {name for name, nxt in _support(f.expr) if nxt != now and name in names}
+
     groups: list[tuple[set[str], list[Formula]]] = []
-    for f in spec.env_safety:
-        mentioned = _next_names(f.expr)
-        assert mentioned <= names, "internal error: env safety about the system's next values"
+    for f in formulas:
+        mentioned = reads(f)
         merged = (set(mentioned), [f])
         for group in [g for g in groups if g[0] & mentioned or not mentioned and not g[0]]:
             groups.remove(group)
             merged = (merged[0] | group[0], merged[1] + group[1])
         groups.append(merged)
     total = np.ones(count, dtype=np.int64)
-    for support, formulas in groups:
-        variables = [v for v in inputs if v.name in support]
-        grid = _grid(variables)
+    for support, group in groups:
+        variables = [v for v in free if v.name in support]
+        grid = {k: a[None, :] for k, a in _grid(variables).items()}
         width = next(iter(grid.values())).size if grid else 1
         if count * width > MAX_GRID:
             return None
-        shape = (count, width)
-        values = _Values(spec, {k: a[:, None] for k, a in states.items()},
-                         {k: a[None, :] for k, a in grid.items()})
-        total *= values.all(formulas, shape).sum(axis=1)
-    unconstrained = [v for v in inputs if not any(v.name in g[0] for g in groups)]
-    for v in unconstrained:
-        total *= 2 if v.domain is None else len(v.domain)
+        values = _Values(spec, {**current, **grid}, {**fixed}) if now else \
+            _Values(spec, current, {**fixed, **grid})
+        total *= values.all(group, (count, width)).sum(axis=1)
+    for v in free:
+        if not any(v.name in g[0] for g in groups):
+            total *= 2 if v.domain is None else len(v.domain)
     return total
 
 
