@@ -468,32 +468,31 @@ def _too_large(big) -> Diagnostic:
 
 def _machine_fields(result, args, spec, recover=()) -> dict:
     """The sizes of a synthesis's explicit machines and the checkers' verdict on each (unless
-    `--no-check`): the independent checker on the encoded spec and the plain checker on `spec`, which
-    tolerates on a strategy's recovery edges the breaking of `recover` only. A machine a checker
-    rejects is an internal error."""
+    `--no-check`): the plain checker on `spec` (which tolerates on a strategy's recovery edges the
+    breaking of `recover` only), and the BDD checker on the encoded spec as well where the plain one
+    left a part out for size. A machine a checker rejects is an internal error."""
     fields: dict = {}
     for name, machine in (("strategy", result.strategy), ("counterstrategy", result.counterstrategy)):
         if machine is None:
             continue
         fields[f"{name}_states"] = len(machine)
-        if not getattr(args, "no_check", False):
+        if getattr(args, "no_check", False):
+            continue
+        from .synth.plaincheck import check_plain
+
+        plain = check_plain(machine, spec, tuple(recover) if machine is result.strategy else ())
+        problems, seconds = list(plain.problems), plain.seconds
+        if plain.skipped:
             from .synth.check import check
 
+            fields.setdefault("check_skipped", []).extend(plain.skipped)
             report = check(machine)
-            problems = list(report.problems)
-            seconds = report.seconds
-            from .synth.plaincheck import check_plain
-
-            plain = check_plain(machine, spec, tuple(recover) if machine is result.strategy else ())
-            problems += [f"(plain) {p}" for p in plain.problems]
-            seconds += plain.seconds
-            if plain.skipped:
-                fields.setdefault("check_skipped", []).extend(plain.skipped)
-            fields[f"{name}_checked"] = not problems
-            fields["check_seconds"] = round(fields.get("check_seconds", 0.0) + seconds, 6)
-            if problems:
-                raise AssertionError(f"the extracted {name} fails the independent checker: "
-                                     + "; ".join(problems[:5]))
+            problems += [f"(BDD checker) {p}" for p in report.problems]
+            seconds += report.seconds
+        fields[f"{name}_checked"] = not problems
+        fields["check_seconds"] = round(fields.get("check_seconds", 0.0) + seconds, 6)
+        if problems:
+            raise AssertionError(f"the extracted {name} fails the independent checker: " + "; ".join(problems[:5]))
     return fields
 
 

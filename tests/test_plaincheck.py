@@ -196,3 +196,22 @@ def test_a_counterstrategy_move_the_assumptions_forbid_is_caught(counter):
     nodes[k] = replace(node, env_move=other.env_move)
     report = check_plain(replace(machine, nodes=tuple(nodes)), spec)
     assert f"the move of node {k} breaks the environment's assumptions" in report.problems
+
+
+def test_the_command_line_adds_the_bdd_checker_where_the_plain_one_leaves_a_part_out(monkeypatch):
+    from types import SimpleNamespace
+
+    from rmc.compiler import cli
+    from rmc.compiler.synth import check as bdd_check
+    from rmc.compiler.synth import plaincheck
+
+    spec = compile_spec(EXAMPLE1).spec
+    result = synthesize(spec, strategy=True)
+    calls = []
+    real = bdd_check.check
+    monkeypatch.setattr(bdd_check, "check", lambda m: calls.append(m) or real(m))
+    fields = cli._machine_fields(result, SimpleNamespace(no_check=False), spec)
+    assert fields["strategy_checked"] and "check_skipped" not in fields and not calls
+    monkeypatch.setattr(plaincheck, "MAX_GRID", 1)
+    fields = cli._machine_fields(result, SimpleNamespace(no_check=False), spec)
+    assert fields["strategy_checked"] and fields["check_skipped"] and calls == [result.strategy]
