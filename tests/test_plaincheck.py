@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -215,3 +216,17 @@ def test_the_command_line_adds_the_bdd_checker_where_the_plain_one_leaves_a_part
     monkeypatch.setattr(plaincheck, "MAX_GRID", 1)
     fields = cli._machine_fields(result, SimpleNamespace(no_check=False), spec)
     assert fields["strategy_checked"] and fields["check_skipped"] and calls == [result.strategy]
+
+
+def test_rows_are_told_apart_beyond_sixty_four_bits():
+    from rmc.compiler.synth.plaincheck import _ids, _repeated
+
+    rng = np.random.default_rng(0)
+    wide = [rng.integers(0, 2, 50) for _ in range(70)]   # 2^70 valuations: no mixed-radix code
+    ids = _ids(wide)
+    rows = np.stack(wide, axis=1)
+    for a in range(50):
+        for b in range(50):
+            assert (ids[a] == ids[b]) == bool((rows[a] == rows[b]).all())
+    assert not _repeated(wide)
+    assert _repeated([np.concatenate([c, c[:1]]) for c in wide])

@@ -1,5 +1,5 @@
 """A second checker of explicit machines: strategies and counterstrategies against the spec *before*
-its binary encoding, with nothing of the solver's (docs/synthesis.md, "The plain checker").
+its binary encoding, with nothing of the solver's (docs/synthesis.md, "The checkers").
 
 `check.py` translates the bit-encoded spec into BDDs of its own; this module shares neither the
 encoding nor BDDs with the solver. It decodes each node's bits itself (an enumeration `v` with k values
@@ -114,8 +114,32 @@ def _grid(variables) -> dict:
     return out
 
 
+def _size(variables) -> float:
+    return float(np.prod([2 if v.domain is None else len(v.domain) for v in variables], dtype=float))
+
+
+def _ids(columns: list[np.ndarray]) -> np.ndarray:
+    """Integers equal exactly where the rows of `columns` (non-negative integer arrays) are equal."""
+    if not columns:
+        return np.zeros(0, dtype=np.int64)
+    widths = [int(c.max()) + 1 if c.size else 1 for c in columns]
+    if np.prod(widths, dtype=float) < 2.0 ** 62:
+        code, scale = np.zeros(columns[0].shape, dtype=np.int64), 1
+        for c, w in zip(columns, widths):
+            code += c.astype(np.int64) * scale
+            scale *= w
+        return code
+    return np.unique(np.stack(columns, axis=1), axis=0, return_inverse=True)[1].reshape(-1)
+
+
+def _repeated(columns: list[np.ndarray]) -> bool:
+    """Whether two rows of `columns` are equal."""
+    ordered = np.sort(_ids(columns))
+    return bool((ordered[1:] == ordered[:-1]).any())
+
+
 def _code(variables, values: dict) -> np.ndarray:
-    """The index of each valuation in `_grid(variables)`."""
+    """The index of each valuation in `_grid(variables)` (only for variables `_grid` can enumerate)."""
     code = 0
     scale = 1
     for v in variables:
@@ -172,7 +196,8 @@ def _strategy(machine: Machine, spec: Spec, values: dict, recover, problem, skip
     src = np.repeat(np.arange(n), [len(node.successors) for node in machine.nodes])
     dst = np.array([s for node in machine.nodes for s in node.successors], dtype=np.int64)
     # nodes that differ only in their memory (rank) are one state
-    _, first, state_of = np.unique(_code(spec.variables, values), return_index=True, return_inverse=True)
+    _, first, state_of = np.unique(_ids([values[v.name] for v in spec.variables]), return_index=True,
+                                   return_inverse=True)
     state_of = state_of.reshape(-1)
     at_states = {k: a[first] for k, a in values.items()}
     at_nodes = _Values(spec, values, values)
@@ -187,7 +212,7 @@ def _strategy(machine: Machine, spec: Spec, values: dict, recover, problem, skip
         problem(f"initial node {init[k]} breaks the initial condition")
     if machine.robotics_init:
         everything = list(spec.variables)
-        if np.prod([2 if v.domain is None else len(v.domain) for v in everything], dtype=float) > MAX_GRID:
+        if _size(everything) > MAX_GRID:
             skipped.append("coverage of the initial states (too many valuations to enumerate)")
         else:
             grid = _grid(everything)
@@ -196,6 +221,8 @@ def _strategy(machine: Machine, spec: Spec, values: dict, recover, problem, skip
             have[_code(everything, {k: a[init] for k, a in values.items()})] = True
             if (missing := np.flatnonzero(allowed & ~have)).size:
                 problem(f"{missing.size} initial state(s) allowed by θe ∧ θs have no initial node")
+    elif _size(inputs) > MAX_GRID:
+        skipped.append("coverage of the initial inputs (too many valuations to enumerate)")
     else:
         grid = _grid(inputs)
         allowed = _Values(spec, grid, grid).all(spec.env_init, grid[inputs[0].name].shape if inputs else ())
@@ -218,11 +245,7 @@ def _strategy(machine: Machine, spec: Spec, values: dict, recover, problem, skip
                 + ("own assumptions" if machine.recovery else "assumptions") + " forbid")
 
     # 3. one successor per next input, and one for every input ρe allows
-    size = int(np.prod([2 if v.domain is None else len(v.domain) for v in inputs], dtype=np.int64))
-    code = _code(inputs, {v.name: values[v.name][dst] for v in inputs}) if inputs else np.zeros_like(dst)
-    pair = src * size + code
-    ordered = np.sort(pair)
-    if (ordered[1:] == ordered[:-1]).any():
+    if _repeated([src] + [values[v.name][dst] for v in inputs]):
         problem("a node has two successors for the same next input")
     legal = _count_next(spec, spec.env_safety, inputs, {k: a[:, None] for k, a in at_states.items()}, {},
                         first.size)
@@ -307,7 +330,7 @@ def _counterstrategy(machine: Machine, spec: Spec, values: dict, recover, proble
                               current_values=True)
         if answers is None:
             skipped.append("coverage of the initial outputs (too many valuations to enumerate)")
-        elif np.unique(_code(outputs, {v.name: values[v.name][init] for v in outputs})).size != answers[0]:
+        elif np.unique(_ids([values[v.name][init] for v in outputs])).size != answers[0]:
             problem("the initial nodes are not every output θs allows with the initial input")
 
     # the environment's moves and the system's answers
@@ -320,10 +343,7 @@ def _counterstrategy(machine: Machine, spec: Spec, values: dict, recover, proble
     sys_ok = _on_edges(spec, values, src, dst, spec.sys_safety)
     for k in np.flatnonzero(~sys_ok)[:3]:
         problem(f"edge {src[k]} → {dst[k]} is no legal answer of the system")
-    size = int(np.prod([2 if v.domain is None else len(v.domain) for v in outputs], dtype=float))
-    pair = src * size + _code(outputs, {v.name: values[v.name][dst] for v in outputs})
-    ordered = np.sort(pair)
-    if (ordered[1:] == ordered[:-1]).any():
+    if _repeated([src] + [values[v.name][dst] for v in outputs]):
         problem("a node lists the same answer twice")
     answers = _count_next(spec, spec.sys_safety, outputs, {k: a[:, None] for k, a in values.items()},
                           {k: a[:, None] for k, a in move.items()}, n)
