@@ -27,6 +27,13 @@ RING5 = EXAMPLES / "ring5" / "ring5.rml"
 EXAMPLE1 = EXAMPLES / "example1" / "example1.rml"
 
 
+def region_in(spec, bits, names) -> str:
+    """The region of the first robot in a row of bits (`names` the machine's names of those bits)."""
+    region = next(v for v in spec.variables if v.name == spec.motion.robots[0].region)
+    position = {name: i for i, name in enumerate(names)}
+    return region.domain[sum(bits[position[b]] << i for i, b in enumerate(_bits(region)))]
+
+
 @pytest.fixture(scope="module")
 def revised():
     revision = revise(compile_spec(RING5).spec, strategy=True)
@@ -83,18 +90,14 @@ def test_a_recovery_edge_that_breaks_a_users_assumption_is_caught(revised):
     """An edge to a node where a robot has jumped to a region its motion cannot reach (the motion
     encoding's ψe is an assumption of the user's mission, not a mined one)."""
     machine, spec = revised.synthesis.strategy, revised.spec
-    robot = spec.motion.robots[0]
-    region = next(v for v in spec.variables if v.name == robot.region)
-    position = {name: i for i, name in enumerate(machine.variables)}
 
-    def region_of(node) -> int:
-        return sum(node.valuation[position[b]] << i for i, b in enumerate(_bits(region)))
+    def region_of(node) -> str:
+        return region_in(spec, node.valuation, machine.variables)
 
     far = {a: [b for b in spec.motion.regions if b not in spec.motion.adj(a)] for a in spec.motion.regions}
+    regions = [region_of(node) for node in machine.nodes]
     for k, node in enumerate(machine.nodes):
-        here = region.domain[region_of(node)]
-        targets = [j for j, other in enumerate(machine.nodes)
-                   if region.domain[region_of(other)] in far[here]]
+        targets = [j for j, there in enumerate(regions) if there in far[regions[k]]]
         if targets and node.successors:
             break
     else:
@@ -178,17 +181,10 @@ def test_a_counterstrategy_passes_and_a_dropped_answer_is_caught(counter):
 def test_a_counterstrategy_move_the_assumptions_forbid_is_caught(counter):
     """A node given the move of another node from which a robot could not get there in one step."""
     machine, spec = counter
-    robot = spec.motion.robots[0]
-    region = next(v for v in spec.variables if v.name == robot.region)
-    position = {name: i for i, name in enumerate(machine.inputs)}
-
-    def moved_to(node) -> str:
-        return region.domain[sum(node.env_move[position[b]] << i for i, b in enumerate(_bits(region)))]
-
-    here = {name: i for i, name in enumerate(machine.variables)}
     for k, node in enumerate(machine.nodes):
-        at = region.domain[sum(node.valuation[here[b]] << i for i, b in enumerate(_bits(region)))]
-        other = next((o for o in machine.nodes if moved_to(o) not in spec.motion.adj(at)), None)
+        at = region_in(spec, node.valuation, machine.variables)
+        other = next((o for o in machine.nodes
+                      if region_in(spec, o.env_move, machine.inputs) not in spec.motion.adj(at)), None)
         if other is not None:
             break
     else:

@@ -73,7 +73,7 @@ def sensors_owned_by_the_system(spec):
     robots = {v for r in spec.motion.robots for v in (r.region, r.target)}
     return replace(spec, variables=tuple(
         replace(v, owner=SYS) if v.is_bool and v.owner != SYS and v.name not in robots
-        and not any(v.name == x for x in spec.motion.deadlock_inputs) else v for v in spec.variables))
+        and v.name not in spec.motion.deadlock_inputs else v for v in spec.variables))
 
 
 def assumptions_dropped(spec):

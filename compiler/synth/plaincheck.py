@@ -56,7 +56,7 @@ class _Values:
     next; evaluation broadcasts, so current and next may have different shapes."""
 
     def __init__(self, spec: Spec, current: dict, following: dict):
-        self.domain = {v.name: v.domain for v in spec.variables}
+        self.variables = {v.name: v for v in spec.variables}
         self.current, self.following = current, following
 
     def eval(self, e: Expr, nxt: bool = False):
@@ -66,7 +66,7 @@ class _Values:
         if isinstance(e, Var):
             return values[e.name] == 1
         if isinstance(e, Eq):
-            return values[e.name] == self.domain[e.name].index(e.value)
+            return values[e.name] == self.variables[e.name].index(e.value)
         if isinstance(e, Not):
             return ~self.eval(e.arg, nxt)
         if isinstance(e, Next):
@@ -95,6 +95,11 @@ class _Values:
         return out
 
 
+def _width(var) -> int:
+    """How many values a variable has."""
+    return 2 if var.domain is None else len(var.domain)
+
+
 def _bits(var) -> list[str]:
     if var.domain is None:
         return [var.name]
@@ -104,7 +109,7 @@ def _bits(var) -> list[str]:
 
 def _grid(variables) -> dict:
     """Every valuation of `variables`, as arrays of one row."""
-    sizes = [2 if v.domain is None else len(v.domain) for v in variables]
+    sizes = [_width(v) for v in variables]
     total = int(np.prod(sizes)) if sizes else 1
     codes = np.arange(total)
     out = {}
@@ -115,7 +120,7 @@ def _grid(variables) -> dict:
 
 
 def _size(variables) -> float:
-    return float(np.prod([2 if v.domain is None else len(v.domain) for v in variables], dtype=float))
+    return float(np.prod([_width(v) for v in variables], dtype=float))
 
 
 def _ids(columns: list[np.ndarray]) -> np.ndarray:
@@ -144,7 +149,7 @@ def _code(variables, values: dict) -> np.ndarray:
     scale = 1
     for v in variables:
         code = code + values[v.name] * scale
-        scale *= 2 if v.domain is None else len(v.domain)
+        scale *= _width(v)
     return np.asarray(code)
 
 
@@ -166,9 +171,13 @@ def check_plain(machine: Machine, spec: Spec, recover: tuple[Formula, ...] = ())
     values = _decode(spec, position, table, problem, "node")
     if problems:
         return PlainReport(False, tuple(problems), (), n, 0, time.perf_counter() - t0)
-    check = _strategy if machine.kind == STRATEGY else _counterstrategy
-    edges = check(machine, spec, values, recover, problem, skipped)
-    return PlainReport(not problems, tuple(problems), tuple(skipped), n, edges, time.perf_counter() - t0)
+    src = np.repeat(np.arange(n), [len(node.successors) for node in machine.nodes])
+    dst = np.array([s for node in machine.nodes for s in node.successors], dtype=np.int64)
+    if machine.kind == STRATEGY:
+        _strategy(machine, spec, values, src, dst, recover, problem, skipped)
+    else:
+        _counterstrategy(machine, spec, values, src, dst, problem, skipped)
+    return PlainReport(not problems, tuple(problems), tuple(skipped), n, int(dst.size), time.perf_counter() - t0)
 
 
 def _decode(spec: Spec, position: dict, table: np.ndarray, problem, what: str,
@@ -190,11 +199,18 @@ def _decode(spec: Spec, position: dict, table: np.ndarray, problem, what: str,
     return values
 
 
-def _strategy(machine: Machine, spec: Spec, values: dict, recover, problem, skipped) -> int:
+def _components(n: int, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """The strongly connected component of each node of the graph of these edges."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = csr_matrix((np.ones(src.size, dtype=np.int8), (src, dst)), shape=(n, n))
+    return connected_components(graph, directed=True, connection="strong")[1]
+
+
+def _strategy(machine: Machine, spec: Spec, values: dict, src, dst, recover, problem, skipped) -> None:
     n = len(machine.nodes)
     inputs = [v for v in spec.variables if v.owner == ENV]
-    src = np.repeat(np.arange(n), [len(node.successors) for node in machine.nodes])
-    dst = np.array([s for node in machine.nodes for s in node.successors], dtype=np.int64)
     # nodes that differ only in their memory (rank) are one state
     _, first, state_of = np.unique(_ids([values[v.name] for v in spec.variables]), return_index=True,
                                    return_inverse=True)
@@ -236,9 +252,8 @@ def _strategy(machine: Machine, spec: Spec, values: dict, recover, problem, skip
     for k in np.flatnonzero(~sys_ok)[:3]:
         problem(f"edge {src[k]} → {dst[k]} breaks the system's safety")
     mined = set(recover)
-    kept = [f for f in spec.env_safety if f not in mined]
-    env_ok = on_edges(spec.env_safety)
-    user_ok = on_edges(kept) if mined else env_ok
+    user_ok = on_edges([f for f in spec.env_safety if f not in mined])
+    env_ok = user_ok & on_edges([f for f in spec.env_safety if f in mined])
     broken = np.flatnonzero(~env_ok & ~(user_ok if machine.recovery else np.zeros_like(env_ok)))
     for k in broken[:3]:
         problem(f"edge {src[k]} → {dst[k]} answers an input the environment's "
@@ -258,16 +273,12 @@ def _strategy(machine: Machine, spec: Spec, values: dict, recover, problem, skip
             problem(f"node {u} has no successor for some next input the environment may give")
 
     # 4. liveness on the edges that keep the assumptions
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
-
     keep = env_ok
     env_goals = [on_edges([f]) & keep for f in spec.env_liveness] or [keep]
     for j, g in enumerate(spec.sys_liveness):
         missing_goal = keep & ~on_edges([g])
         s, d = src[missing_goal], dst[missing_goal]
-        graph = csr_matrix((np.ones(s.size, dtype=np.int8), (s, d)), shape=(n, n))
-        _, component = connected_components(graph, directed=True, connection="strong")
+        component = _components(n, s, d)
         inside = component[s] == component[d]
         covered = np.ones(n, dtype=bool)
         for a in env_goals:
@@ -277,10 +288,9 @@ def _strategy(machine: Machine, spec: Spec, values: dict, recover, problem, skip
         if covered.any():
             problem(f"system goal {j + 1} can be missed forever on a cycle that meets every environment goal "
                     f"(nodes {np.flatnonzero(component == component[np.flatnonzero(covered)[0]])[:8].tolist()})")
-    return int(dst.size)
 
 
-def _counterstrategy(machine: Machine, spec: Spec, values: dict, recover, problem, skipped) -> int:
+def _counterstrategy(machine: Machine, spec: Spec, values: dict, src, dst, problem, skipped) -> None:
     """The promises of a counterstrategy (`machine.py`): initial nodes, a legal environment move at
     every node, every legal answer of the system listed, every run meeting every environment goal and
     missing some system goal forever."""
@@ -298,10 +308,8 @@ def _counterstrategy(machine: Machine, spec: Spec, values: dict, recover, proble
     for k in lacking[:3]:
         problem(f"node {k} has no move of the environment")
     if lacking:
-        return 0
+        return
     move = moves([node.env_move for node in machine.nodes], "the move of node")
-    src = np.repeat(np.arange(n), [len(node.successors) for node in machine.nodes])
-    dst = np.array([s for node in machine.nodes for s in node.successors], dtype=np.int64)
     at_nodes = _Values(spec, values, {**values, **move})
     init = np.array(machine.initial, dtype=np.int64)
 
@@ -315,7 +323,7 @@ def _counterstrategy(machine: Machine, spec: Spec, values: dict, recover, proble
     else:
         if machine.initial_input is None:
             problem("no initial input")
-            return 0
+            return
         x0 = moves([machine.initial_input], "the initial input")
         if not bool(np.all(_Values(spec, x0, x0).all(spec.env_init, (1,)))):
             problem("the initial input breaks θe")
@@ -355,31 +363,22 @@ def _counterstrategy(machine: Machine, spec: Spec, values: dict, recover, proble
             problem(f"node {u} lists {listed[u]} answer(s) of the system, the system has {answers[u]}")
 
     # liveness: no cycle misses an environment goal, none meets every system goal
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    def components(mask):
-        s, d = src[mask], dst[mask]
-        graph = csr_matrix((np.ones(s.size, dtype=np.int8), (s, d)), shape=(n, n))
-        _, component = connected_components(graph, directed=True, connection="strong")
-        return s, d, component
-
-    everything = np.ones(dst.size, dtype=bool)
     for i, a in enumerate(spec.env_liveness):
-        s, d, component = components(~_on_edges(spec, values, src, dst, [a]))
+        missing = ~_on_edges(spec, values, src, dst, [a])
+        s, d = src[missing], dst[missing]
+        component = _components(n, s, d)
         if (component[s] == component[d]).any():
             problem(f"a cycle misses environment goal {i + 1}")
-    s, d, component = components(everything)
-    inside = component[s] == component[d]
+    component = _components(n, src, dst)
+    inside = component[src] == component[dst]
     covered = np.zeros(n, dtype=bool)
-    covered[component[s[inside]]] = True
+    covered[component[src[inside]]] = True
     for g in spec.sys_liveness:
         met = np.zeros(n, dtype=bool)
-        met[component[s[inside & _on_edges(spec, values, src, dst, [g])]]] = True
+        met[component[src[inside & _on_edges(spec, values, src, dst, [g])]]] = True
         covered &= met
     if covered.any():
         problem("a cycle meets every system goal")
-    return int(dst.size)
 
 
 def _count_next(spec: Spec, formulas, free, current: dict, fixed: dict, count: int, *,
@@ -390,11 +389,10 @@ def _count_next(spec: Spec, formulas, free, current: dict, fixed: dict, count: i
     grouped by the free variables they read (connected when they share one), and the count is the
     product of the counts of the groups, each enumerated over its own variables only; None when a
     group is too large."""
-    now = current_values
     names = {v.name for v in free}
 
     def reads(f) -> set[str]:
-        return {name for name, nxt in _support(f.expr) if nxt != now and name in names}
+        return {name for name, nxt in _support(f.expr) if nxt != current_values and name in names}
 
     groups: list[tuple[set[str], list[Formula]]] = []
     for f in formulas:
@@ -411,12 +409,12 @@ def _count_next(spec: Spec, formulas, free, current: dict, fixed: dict, count: i
         width = next(iter(grid.values())).size if grid else 1
         if count * width > MAX_GRID:
             return None
-        values = _Values(spec, {**current, **grid}, {**fixed}) if now else \
+        values = _Values(spec, {**current, **grid}, fixed) if current_values else \
             _Values(spec, current, {**fixed, **grid})
         total *= values.all(group, (count, width)).sum(axis=1)
     for v in free:
         if not any(v.name in g[0] for g in groups):
-            total *= 2 if v.domain is None else len(v.domain)
+            total *= _width(v)
     return total
 
 
@@ -434,11 +432,10 @@ def _on_edges(spec: Spec, values: dict, src: np.ndarray, dst: np.ndarray, formul
     """The conjunction of `formulas` on every edge (src → dst): formulas that read the same few
     variables are tabulated once over the valuations of those variables, and each edge looks its
     entry up by a code made of one part per node at each end."""
-    domains = {v.name: v for v in spec.variables}
+    variables = {v.name: v for v in spec.variables}
 
     def valuations(support) -> float:
-        return float(np.prod([2 if domains[name].domain is None else len(domains[name].domain)
-                              for name, _ in support], dtype=float))
+        return _size([variables[name] for name, _ in support])
 
     # formulas go together while the variables they read together have few valuations
     groups: list[tuple[frozenset, list[Formula]]] = []
@@ -453,7 +450,7 @@ def _on_edges(spec: Spec, values: dict, src: np.ndarray, dst: np.ndarray, formul
     out = np.ones(src.size, dtype=bool)
     for support, group in groups:
         keys = sorted(support, key=lambda key: (key[1], key[0]))
-        widths = [2 if domains[name].domain is None else len(domains[name].domain) for name, _ in keys]
+        widths = [_width(variables[name]) for name, _ in keys]
         if valuations(support) > SMALL:
             names = {name for name, _ in keys}
             direct = _Values(spec, {k: values[k][src] for k in names}, {k: values[k][dst] for k in names})
