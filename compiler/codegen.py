@@ -53,6 +53,7 @@ from .diagnostics import Diagnostic, Label
 from .encoding import bit_names
 from .ir import ENV, Formula, Spec
 from .printers.json import expr_to_json
+from .synth.machine import node_arrays
 
 IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")     # the `mission NAME` of RML, ASCII as in file names
 MAX_NAME = 64                                            # characters of the mission's part of a package name
@@ -113,19 +114,18 @@ def automaton_of(machine, spec: Spec) -> Automaton:
     """The compact form of an explicit strategy over `spec`'s (user-level) variables."""
     variables = tuple(AutomatonVariable(v.name, v.owner, v.domain) for v in spec.variables)
     column = {name: c for c, name in enumerate(machine.variables)}
-    bits = np.array([n.valuation for n in machine.nodes], dtype=np.int64).reshape(len(machine.nodes), -1)
-    values = np.zeros((len(machine.nodes), len(variables)), dtype=np.int64)
+    arrays = node_arrays(machine)
+    bits = arrays.valuations.astype(np.int64)
+    values = np.zeros((len(bits), len(variables)), dtype=np.int64)
     for k, v in enumerate(spec.variables):
         # an enumeration's code is the binary number of its bits (encoding.decode), bit 0 first
         for j, name in enumerate(bit_names(v)):
             values[:, k] |= bits[:, column[name]] << j
         if not v.is_bool:
             assert (values[:, k] < len(v.domain)).all(), v.name  # strategies keep every enumeration in its domain
-    counts = np.array([len(n.successors) for n in machine.nodes], dtype=np.int64)
-    offsets = np.concatenate([[0], np.cumsum(counts)])
-    successors = np.array([s for n in machine.nodes for s in n.successors], dtype=np.int64)
-    goal = np.array([n.rank[0] for n in machine.nodes], dtype=np.int64)
-    return Automaton(variables, values, goal, offsets, successors, tuple(machine.initial), machine.recovery,
+    goal = arrays.ranks[:, 0]
+    return Automaton(variables, values, goal, arrays.offsets, arrays.successors, tuple(machine.initial),
+                     machine.recovery,
                      goals=max(1, len(spec.sys_liveness)))
 
 

@@ -537,6 +537,38 @@ class _Conjunction:
             self.tree[k] = self.tree[2 * k] & self.tree[2 * k + 1]
 
 
+class _Certificate:
+    """z3's certificate that the kept assumptions keep the environment moving
+    (`consistency.keeps_environment_moving`), computed in a thread while the revised spec is solved
+    once more: z3 works outside the interpreter lock, so on a second core it costs no wall time. It
+    certifies what the game decided: the kept set lies within every accepted batch, so it keeps the
+    environment moving if they did."""
+
+    def __init__(self, spec: Spec, kept: list[Assumption]):
+        import threading
+
+        self._result: list = []
+        expr = conj(a.expr(spec) for a in kept)
+        self._thread = threading.Thread(target=self._run, args=(spec, expr), daemon=True,
+                                        name="rmc-certificate")
+        self._thread.start()
+
+    def _run(self, spec: Spec, expr: Expr) -> None:
+        from .consistency import keeps_environment_moving
+
+        try:
+            self._result.append(keeps_environment_moving(spec, expr, timeout_ms=CERTIFY_MS))
+        except BaseException as error:      # re-raised in the caller's thread
+            self._result.append(error)
+
+    def verdict(self):
+        self._thread.join()
+        (result,) = self._result
+        if isinstance(result, BaseException):
+            raise result
+        return result
+
+
 def _with_assumptions(spec: Spec, assumptions, texts: Callable[[Assumption], str] | None) -> Spec:
     return spec.with_added(env_safety=[a.formula(spec, texts(a) if texts else "") for a in assumptions])
 
@@ -551,7 +583,6 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
     fresh manager (`Revision.synthesis`); with `strategy` that solve also extracts the strategy, with
     recovery from the mined assumptions (`synthesize(..., strategy=True, recover=...)`, which raises
     `MachineTooLarge` beyond `max_states` or `max_edges`)."""
-    from .consistency import keeps_environment_moving
     from .synth import synthesize
 
     t0 = time.perf_counter()
@@ -615,20 +646,20 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
         measure = forbidden(game, kept) if solution.realizable else None
     except KeyboardInterrupt:
         raise RevisionInterrupted(iterations, tuple(kept)) from None
-    if kept:
-        # z3 certifies what the game decided: the kept set lies within every accepted batch, so it
-        # keeps the environment moving if they did. When z3 gives up (hundreds of assumptions, as an
-        # iteration bound can leave), the game's answer, exact over the same relation, stands alone.
-        verdict = keeps_environment_moving(spec, conj(a.expr(spec) for a in kept), timeout_ms=CERTIFY_MS)
-        if verdict.undecided:
-            assert game.keeps_environment_moving([], kept), "the mined assumptions stop the environment"
-        else:
-            assert verdict.ok, f"z3 finds the mined assumptions stop the environment: {verdict.reason}"
+    certificate = _Certificate(spec, kept) if kept else None
     final = _with_assumptions(spec, kept, describe)
     if strategy:
         say("extracting the strategy")
     result = synthesize(final, robotics_init=robotics_init, strategy=strategy, max_states=max_states,
                         max_edges=max_edges, recover=_mined(final))
+    if certificate is not None:
+        verdict = certificate.verdict()
+        if verdict.undecided:
+            # z3 gave up (hundreds of assumptions, as an iteration bound can leave): the game's
+            # answer, exact over the same relation, stands alone
+            assert game.keeps_environment_moving([], kept), "the mined assumptions stop the environment"
+        else:
+            assert verdict.ok, f"z3 finds the mined assumptions stop the environment: {verdict.reason}"
     assert result.realizable == solution.realizable or problem is not None, "one game, one answer"
     return Revision(final, realizable_before, result.realizable, iterations, tuple(kept), tuple(rejected),
                     tuple(pruned), result, problem, time.perf_counter() - t0, measure)

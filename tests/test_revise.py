@@ -174,6 +174,26 @@ def test_a_certificate_z3_cannot_decide_leaves_the_games_exact_answer(monkeypatc
     assert [sentence(a) for a in r.assumptions] == [sentence(a) for a in reference.assumptions]
 
 
+def test_a_certificate_that_rejects_stops_the_revision(monkeypatch):
+    """The certificate runs beside the last solve; its verdict (and any error it meets) still
+    decides: a rejection stops the revision rather than passing unseen."""
+    from rmc.compiler import consistency
+    from rmc.compiler.consistency import Verdict
+
+    monkeypatch.setattr(consistency, "keeps_environment_moving",
+                        lambda spec, candidate, timeout_ms=0: Verdict(False, "stuck somewhere"))
+    compiled = compile_spec(CORRIDOR / "corridor.rml")
+    with pytest.raises(AssertionError, match="stuck somewhere"):
+        revise(compiled.spec)
+
+    def breaks(spec, candidate, timeout_ms=0):
+        raise RuntimeError("z3 went away")
+
+    monkeypatch.setattr(consistency, "keeps_environment_moving", breaks)
+    with pytest.raises(RuntimeError, match="z3 went away"):
+        revise(compiled.spec)
+
+
 # ------------------------------------------------------------------------------------ examples
 
 @pytest.mark.parametrize("name", ["example1", "quadrotors", "garbage_collection"])

@@ -278,6 +278,27 @@ def test_no_variables_at_all():
     assert not r.realizable and r.counterstrategy.initial == () and r.counterstrategy.initial_input == ()
 
 
+def test_a_strategy_kept_as_arrays_reads_as_the_tuple_of_its_nodes():
+    """Extraction keeps a strategy's nodes as arrays (`NodeTable`); read node by node, as a whole,
+    or back as arrays, it is the same machine as the one with a tuple of `Node`s."""
+    import numpy as np
+
+    from rmc.compiler.synth.machine import NodeTable, node_arrays
+
+    toggles = Not(Iff(b, Next(b)))
+    m = synthesize(spec(sys_liveness=[toggles]), strategy=True).strategy
+    assert isinstance(m.nodes, NodeTable) and len(m) > 1
+    listed = tuple(m.nodes)
+    assert [m.nodes[k] for k in range(len(m))] == list(listed) and m.nodes[-1] == listed[-1]
+    assert m.nodes[1:] == listed[1:] and all(isinstance(v, bool) for v in listed[0].valuation)
+    plain = replace(m, nodes=listed)
+    assert plain == m and hash(plain) == hash(m)
+    again, kept = node_arrays(plain), node_arrays(m)
+    for field in ("valuations", "ranks", "offsets", "successors"):
+        assert np.array_equal(getattr(again, field), getattr(kept, field)), field
+    assert replace(m, nodes=listed[:-1] + (replace(listed[-1], rank=(9,)),)) != m
+
+
 @pytest.mark.parametrize("robotics", [False, True])
 def test_echo_needs_env_liveness(robotics):
     # b must follow a; b must hold infinitely often: realizable only if a does

@@ -32,7 +32,10 @@ Liveness goals may mention next-state variables; they are then judged on the edg
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 from ..ir import Spec
 
@@ -48,13 +51,83 @@ class Node:
     env_move: tuple[bool, ...] | None = None   # counterstrategies only: the chosen next inputs
 
 
+@dataclass(frozen=True, eq=False)
+class NodeArrays:
+    """A machine's nodes as arrays: node k has the bits `valuations[k]` (inputs + outputs, bool), the
+    rank `ranks[k]` and the successors `successors[offsets[k]:offsets[k + 1]]`."""
+
+    valuations: np.ndarray   # bool, (nodes, bits)
+    ranks: np.ndarray        # int64, (nodes, rank length)
+    offsets: np.ndarray      # int64, (nodes + 1,)
+    successors: np.ndarray   # int64, (edges,)
+
+    @property
+    def sources(self) -> np.ndarray:
+        """The node each entry of `successors` leaves from."""
+        return np.repeat(np.arange(len(self.valuations)), np.diff(self.offsets))
+
+
+class NodeTable(Sequence):
+    """The nodes of a machine kept as `NodeArrays` (a strategy of millions of transitions), each `Node`
+    made when it is read; equal to the tuple of its nodes."""
+
+    def __init__(self, arrays: NodeArrays):
+        self.arrays = arrays
+        self._nodes: tuple[Node, ...] | None = None
+
+    def __len__(self) -> int:
+        return len(self.arrays.valuations)
+
+    def __getitem__(self, k):
+        if self._nodes is not None or isinstance(k, slice):
+            return self.nodes()[k]
+        a = self.arrays
+        k = range(len(self))[k]
+        return Node(tuple(a.valuations[k].tolist()), tuple(a.ranks[k].tolist()),
+                    tuple(a.successors[a.offsets[k]:a.offsets[k + 1]].tolist()))
+
+    def __iter__(self):
+        return iter(self.nodes())
+
+    def nodes(self) -> tuple[Node, ...]:
+        if self._nodes is None:
+            a = self.arrays
+            valuations = [tuple(v) for v in a.valuations.tolist()]
+            ranks = [tuple(r) for r in a.ranks.tolist()]
+            successors = a.successors.tolist()
+            bounds = a.offsets.tolist()
+            self._nodes = tuple(Node(valuations[k], ranks[k], tuple(successors[bounds[k]:bounds[k + 1]]))
+                                for k in range(len(self)))
+        return self._nodes
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Sequence) and tuple(self) == tuple(other)
+
+    def __hash__(self) -> int:
+        return hash(self.nodes())
+
+
+def node_arrays(machine: Machine) -> NodeArrays:
+    """The nodes of `machine` as arrays (without making a `Node` when the machine keeps them so)."""
+    nodes = machine.nodes
+    if isinstance(nodes, NodeTable):
+        return nodes.arrays
+    n, width = len(nodes), len(machine.variables)
+    valuations = np.array([node.valuation for node in nodes], dtype=bool).reshape(n, width)
+    ranks = np.array([node.rank for node in nodes], dtype=np.int64).reshape(n, len(nodes[0].rank) if n else 0)
+    counts = np.array([len(node.successors) for node in nodes], dtype=np.int64)
+    offsets = np.concatenate(([0], np.cumsum(counts))).astype(np.int64)
+    successors = np.array([s for node in nodes for s in node.successors], dtype=np.int64)
+    return NodeArrays(valuations, ranks, offsets, successors)
+
+
 @dataclass(frozen=True, slots=True)
 class Machine:
     kind: str
     spec: Spec
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
-    nodes: tuple[Node, ...]
+    nodes: tuple[Node, ...] | NodeTable
     initial: tuple[int, ...]
     robotics_init: bool = False
     initial_input: tuple[bool, ...] | None = None   # counterstrategies, default semantics
@@ -64,6 +137,12 @@ class Machine:
         assert self.kind in (STRATEGY, COUNTERSTRATEGY), self.kind
         width = len(self.inputs) + len(self.outputs)
         count = len(self.nodes)
+        if isinstance(self.nodes, NodeTable):
+            a = self.nodes.arrays
+            assert a.valuations.shape == (count, width), (a.valuations.shape, width)
+            assert len(a.ranks) == count and len(a.offsets) == count + 1 and a.offsets[-1] == len(a.successors)
+            assert not a.successors.size or (a.successors.min() >= 0 and a.successors.max() < count)
+            return
         for n in self.nodes:
             assert len(n.valuation) == width, (len(n.valuation), width)
             assert not n.successors or (min(n.successors) >= 0 and max(n.successors) < count), n

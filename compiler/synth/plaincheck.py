@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..ir import ENV, And, Const, Eq, Expr, Formula, Iff, Implies, Next, Not, Or, Spec, Var
-from .machine import STRATEGY, Machine
+from .machine import STRATEGY, Machine, node_arrays
 
 SMALL = 1 << 16        # a group of formulas whose variables have at most this many valuations is tabulated
 MAX_GRID = 60_000_000   # entries of an enumeration (states × next inputs) checked at once
@@ -167,12 +167,11 @@ def check_plain(machine: Machine, spec: Spec, recover: tuple[Formula, ...] = ())
 
     n = len(machine.nodes)
     position = {name: k for k, name in enumerate(machine.variables)}
-    table = np.array([node.valuation for node in machine.nodes], dtype=np.int64).reshape(n, len(machine.variables))
-    values = _decode(spec, position, table, problem, "node")
+    arrays = node_arrays(machine)
+    values = _decode(spec, position, arrays.valuations.astype(np.int64), problem, "node")
     if problems:
         return PlainReport(False, tuple(problems), (), n, 0, time.perf_counter() - t0)
-    src = np.repeat(np.arange(n), [len(node.successors) for node in machine.nodes])
-    dst = np.array([s for node in machine.nodes for s in node.successors], dtype=np.int64)
+    src, dst = arrays.sources, arrays.successors
     if machine.kind == STRATEGY:
         _strategy(machine, spec, values, src, dst, recover, problem, skipped)
     else:

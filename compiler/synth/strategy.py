@@ -21,7 +21,7 @@ import numpy as np
 from .bdd import Function, Game
 from .enumerate import models
 from .gr1 import Rings
-from .machine import MAX_EDGES, MAX_STATES, STRATEGY, Machine, MachineTooLarge, Node
+from .machine import MAX_EDGES, MAX_STATES, STRATEGY, Machine, MachineTooLarge, NodeArrays, NodeTable
 
 
 class SymbolicStrategy:
@@ -240,14 +240,11 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_stat
     dst = np.concatenate(succ_dst) if succ_dst else np.zeros(0, dtype=np.int64)
     order = np.lexsort((dst, src))
     src, dst = src[order], dst[order]
-    bounds = np.searchsorted(src, np.arange(count + 1))
-    dst_list = dst.tolist()
+    offsets = np.searchsorted(src, np.arange(count + 1)).astype(np.int64)
 
-    valuations = _valuations(node_keys[:, :words], width)
-    ranks = node_keys[:, words].tolist()
-    nodes = tuple(Node(valuations[n], (ranks[n],), tuple(dst_list[bounds[n]:bounds[n + 1]]))
-                  for n in range(count))
-    return Machine(STRATEGY, g.spec, g.inputs, g.outputs, nodes, tuple(range(n_init)),
+    arrays = NodeArrays(_valuations(node_keys[:, :words], width),
+                        node_keys[:, words:].astype(np.int64), offsets, dst.astype(np.int64))
+    return Machine(STRATEGY, g.spec, g.inputs, g.outputs, NodeTable(arrays), tuple(range(n_init)),
                    robotics_init=robotics_init, recovery=strategy.tolerated is not None)
 
 
@@ -295,8 +292,8 @@ def _big_endian(a: np.ndarray) -> np.ndarray:
     return a.astype(">u8")
 
 
-def _valuations(words: np.ndarray, width: int) -> list[tuple[bool, ...]]:
+def _valuations(words: np.ndarray, width: int) -> np.ndarray:
     bits = np.zeros((len(words), width), dtype=bool)
     for c in range(width):
         bits[:, c] = (words[:, c // 64] >> np.uint64(c % 64)) & np.uint64(1)
-    return [tuple(r) for r in bits.tolist()]
+    return bits
