@@ -148,7 +148,7 @@ def _code(variables, values: dict) -> np.ndarray:
     code = 0
     scale = 1
     for v in variables:
-        code = code + values[v.name] * scale
+        code = code + values[v.name].astype(np.int64) * scale
         scale *= _width(v)
     return np.asarray(code)
 
@@ -194,7 +194,8 @@ def _decode(spec: Spec, position: dict, table: np.ndarray, problem, what: str,
         code = sum(table[:, position[b]] << i for i, b in enumerate(names))
         if v.domain is not None and (bad := np.flatnonzero(code >= len(v.domain))).size:
             problem(f"{what} {bad[0]}: {v.name} has code {code[bad[0]]}, which stands for no value")
-        values[v.name] = code
+        # the narrowest type: edges gather these values millions of times
+        values[v.name] = code.astype(np.uint8 if _width(v) <= 256 else np.int32)
     return values
 
 
@@ -463,9 +464,9 @@ def _on_edges(spec: Spec, values: dict, src: np.ndarray, dst: np.ndarray, formul
         for (name, nxt), width in zip(keys, widths):
             (following if nxt else current)[name] = codes // scale % width
             if nxt:
-                there += values[name] * scale
+                there += values[name].astype(np.int32) * scale
             else:
-                here += values[name] * scale
+                here += values[name].astype(np.int32) * scale
             scale *= width
         table = _Values(spec, current, following).all(group, codes.shape)
         if not any(nxt for _, nxt in keys):
