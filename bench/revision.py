@@ -1,18 +1,24 @@
 """Assumption revision on the repository's missions: the "Results" table of docs/deadlock.md.
 
     python bench/revision.py [--markdown] [--json OUT] [MISSION ...]
+    python bench/revision.py --rules
 
 For each mission (default: `tests/data/corridor` with and without obstacles and every example), in
 this process: realizability before and after Algorithm 1, the mined assumptions (`never` / `again`),
 the iterations, the forbidden fraction and the revision time. `--markdown` prints the table as
 docs/deadlock.md has it; every column but the time is deterministic, and
 `tests/test_docs_tables.py` recomputes them for the small missions and compares with the docs.
+
+`--rules` compares Eq. (2) with the dead-end wait (`--dead-end-wait`) on the corridor and on the walled
+house of `bench/paper.py` (the table of docs/deadlock.md, "The dead-end wait").
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
+import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -26,14 +32,32 @@ MISSIONS = {
 }
 HEADER = ("| mission | before | after | mined (never / again) | iterations | forbidden fraction | revision s |\n"
           "|---|---|---|---|---|---|---|")
+RULES = {"Eq. (2)": False, "dead-end wait": True}       # rule -> dead_end_wait
+RULE_MISSIONS = {       # the table's first cell -> the mission
+    "`tests/data/corridor`": "tests/data/corridor/corridor.rml",
+    "`examples/garbage_collection` (walled house of `bench/paper.py`)": "walled house",
+}
+RULES_HEADER = ("| mission | rule | mined (never / again) | forbidden fraction |\n"
+                "|---|---|---|---|")
 
 
-def measure(path: str) -> dict:
-    """Revise one mission (the repository's copy of `rmc` on the path)."""
+def _walled_house(build: Path) -> Path:
+    """The garbage-collection mission on the map with walls and doors of `bench/paper.py`."""
+    spec = importlib.util.spec_from_file_location("bench_paper", REPO / "bench" / "paper.py")
+    paper = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(paper)
+    return paper.variant("garbage_collection", build, map_extra=paper.HOUSE_WALLS)
+
+
+def measure(path: str | Path, *, dead_end_wait: bool = False) -> dict:
+    """Revise one mission (the repository's copy of `rmc` on the path), with Eq. (2)'s rule or the
+    dead-end wait."""
     from rmc.compiler.driver import compile_spec
+    from rmc.compiler.passes import default_pipeline
     from rmc.compiler.revise import NEVER, revise
 
-    revision = revise(compile_spec(REPO / path).spec)
+    passes = default_pipeline(dead_end_wait=dead_end_wait)
+    revision = revise(compile_spec(REPO / path, passes=passes).spec)
     never = sum(a.kind == NEVER for a in revision.assumptions)
     return {"mission": path, "before": revision.realizable_before, "after": revision.realizable,
             "mined": len(revision.assumptions), "never": never, "again": len(revision.assumptions) - never,
@@ -50,9 +74,26 @@ def row(r: dict) -> str:
     """One row of the table; the deterministic columns come first (see `tests/test_docs_tables.py`)."""
     what = MISSIONS.get(r["mission"])
     name = f"`{r['mission']}`" + (f" ({what})" if what else "")
-    fraction = "—" if r["forbidden_fraction"] is None else f"{r['forbidden_fraction']:.2f}"
     return (f"| {name} | {_verdict(r['before'])} | {_verdict(r['after'])} | {r['mined']} ({r['never']} / "
-            f"{r['again']}) | {r['iterations']} | {fraction} | {r['seconds']:.1f} |")
+            f"{r['again']}) | {r['iterations']} | {_fraction(r)} | {r['seconds']:.1f} |")
+
+
+def _fraction(r: dict) -> str:
+    return "—" if r["forbidden_fraction"] is None else f"{r['forbidden_fraction']:.2f}"
+
+
+def rule_rows(mission: str, build: Path) -> list[str]:
+    """The rows of the rules table for one mission of `RULE_MISSIONS`, one per rule (the mission
+    named in the first)."""
+    path = RULE_MISSIONS[mission]
+    if path == "walled house":
+        path = _walled_house(build)
+    rows = []
+    for k, (rule, wait) in enumerate(RULES.items()):
+        r = measure(path, dead_end_wait=wait)
+        first = "| |" if k else f"| {mission} |"
+        rows.append(f"{first} {rule} | {r['mined']} ({r['never']} / {r['again']}) | {_fraction(r)} |")
+    return rows
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -60,7 +101,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("missions", nargs="*", help="mission files relative to the repository")
     parser.add_argument("--markdown", action="store_true", help="print the table of docs/deadlock.md")
     parser.add_argument("--json", metavar="OUT", help="write the rows as JSON")
+    parser.add_argument("--rules", action="store_true",
+                        help="Eq. (2) against the dead-end wait (the table of docs/deadlock.md, \"The dead-end wait\")")
     args = parser.parse_args(argv)
+    if args.rules:
+        print(RULES_HEADER)
+        with tempfile.TemporaryDirectory(prefix="rmc-rules-") as build:
+            for mission in RULE_MISSIONS:
+                for line in rule_rows(mission, Path(build)):
+                    print(line, flush=True)
+        return 0
     rows = []
     for path in args.missions or list(MISSIONS):
         rows.append(measure(path))

@@ -38,3 +38,13 @@ def test_the_results_table_is_the_scripts():
 def test_the_results_table_has_todays_deterministic_columns(mission):
     documented = next(line for line in DOC if line.startswith(f"| `{mission}`"))
     assert _without_time(revision.row(revision.measure(mission))) == _without_time(documented)
+
+
+def test_the_rules_table_has_todays_corridor_rows(tmp_path):
+    """The table of "The dead-end wait": its header, its missions, and both rows of the corridor."""
+    start = DOC.index(revision.RULES_HEADER.splitlines()[0])
+    assert DOC[start + 1] == revision.RULES_HEADER.splitlines()[1]
+    rows = DOC[start + 2:start + 2 + 2 * len(revision.RULE_MISSIONS)]
+    assert [r.split(" | ")[0][2:] for r in rows[::2]] == list(revision.RULE_MISSIONS), "two rows per mission"
+    corridor = next(iter(revision.RULE_MISSIONS))
+    assert revision.rule_rows(corridor, tmp_path) == rows[:2]
