@@ -1,7 +1,8 @@
 """Scaling of assumption revision (Algorithm 1): generated mission families, each a whole process.
 
-    python bench/scaling.py [--robots 1,2,3] [--grids 2,3,4] [--rings 4,8,12] [--obstacles both|yes|no]
-                            [--sensors both|yes|no] [--timeout S] [--json OUT] [--plot OUT.png] [--quick]
+    python bench/scaling.py [--markdown] [--robots 1,2,3] [--grids 2,3,4] [--rings 4,8,12]
+                            [--obstacles both|yes|no] [--sensors both|yes|no] [--timeout S] [--against DIR]
+                            [--json OUT] [--plot OUT.png] [--rows JSON] [--quick]
 
 Families, all written by this script into a temporary folder:
 
@@ -22,6 +23,11 @@ time. With `SLUGS=/path/to/slugs` set, slugs decides the exported revised spec r
 `--against DIR` runs every row a second time, right after, with another rmc (DIR holds an `rmc`
 package, e.g. a worktree of an earlier commit checked out as DIR/rmc), and adds its revision time and
 the ratio of the two, measured side by side.
+
+Each row is printed as one JSON object when it is measured; `--markdown` prints the table of
+docs/deadlock.md instead (the columns of `--against`, and of slugs, only when they are measured).
+Times, nodes and memory vary from run to run; `tests/test_docs_bench_tables.py` recomputes the other
+columns of the one-robot rows and compares them with the docs.
 """
 
 from __future__ import annotations
@@ -200,24 +206,49 @@ COLUMNS = [("family", "family"), ("propositions", "props"), ("iterations", "iter
            ("revision_seconds", "revision s"), ("synthesis_seconds", "synth s"), ("revision_ratio", "ratio"),
            ("bdd_nodes_peak", "peak nodes"), ("peak_rss_mib", "RSS MiB"), ("wall_seconds", "wall s"),
            ("status", "result")]
+AGAINST = [("before_revisions", "mined before"), ("before_revision_seconds", "revision s before"),
+           ("speedup", "speed-up")]
+SLUGS = [("slugs_seconds", "slugs s"), ("rmc_over_slugs", "rmc/slugs")]
+
+
+def columns(against: bool = False, slugs: bool = False) -> list[tuple[str, str]]:
+    """The table's (key, heading) pairs: those of `--against` and of slugs, when measured, before the result."""
+    return COLUMNS[:-1] + (AGAINST if against else []) + (SLUGS if slugs else []) + COLUMNS[-1:]
+
+
+def header(against: bool = False, slugs: bool = False) -> str:
+    """The heading line and the separator line of the table."""
+    cols = columns(against, slugs)
+    return "| " + " | ".join(h for _k, h in cols) + " |\n" + "|" + "---|" * len(cols)
+
+
+HEADER = header()
+HEADER_AGAINST = header(against=True)
+
+
+DECIMALS = {"revision_ratio": 1, "speedup": 1, "rmc_over_slugs": 2}
+
+
+def _cell(key: str, value) -> str:
+    """Seconds with two decimals, ratios as `DECIMALS` says, counts as integers; a timeout or an exit
+    as its text; nothing for what was not measured."""
+    if value is None:
+        return ""
+    if isinstance(value, float) and (key.endswith("seconds") or key in DECIMALS):
+        return f"{value:.{DECIMALS.get(key, 2)}f}"
+    return str(value)
+
+
+def row(r: dict, against: bool = False, slugs: bool = False) -> str:
+    """One row of the table of docs/deadlock.md (with the columns of `--against` and slugs when asked)."""
+    return "| " + " | ".join(_cell(key, r.get(key)) for key, _h in columns(against, slugs)) + " |"
 
 
 def table(rows: list[dict]) -> str:
-    cols = list(COLUMNS)
-    if any("before_revision_seconds" in r for r in rows):
-        cols[-1:-1] = [("before_revisions", "mined before"), ("before_revision_seconds", "revision s before"),
-                       ("speedup", "speed-up")]
-    if any("slugs_seconds" in r for r in rows):
-        cols[-1:-1] = [("slugs_seconds", "slugs s"), ("rmc_over_slugs", "rmc/slugs")]
-    lines = ["| " + " | ".join(h for _k, h in cols) + " |", "|" + "---|" * len(cols)]
-    for r in rows:
-        cells = []
-        for key, _h in cols:
-            v = r.get(key, "")
-            v = "" if v is None else v
-            cells.append(f"{v:.2f}" if isinstance(v, float) and key.endswith("seconds") else str(v))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    """The table of the rows, with the columns of `--against` and of slugs when some row has them."""
+    against = any("before_revision_seconds" in r for r in rows)
+    slugs = any("slugs_seconds" in r for r in rows)
+    return "\n".join([header(against, slugs), *(row(r, against, slugs) for r in rows)])
 
 
 def plot(rows: list[dict], out: str) -> None:
@@ -259,6 +290,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sensors", choices=("both", "yes", "no"), default="both")
     parser.add_argument("--timeout", type=float, default=300.0, help="seconds per row (default 300)")
     parser.add_argument("--quick", action="store_true", help="1-2 robots, 2x2 and 3x3 grids, rings of 4 and 8")
+    parser.add_argument("--markdown", action="store_true", help="print the table of docs/deadlock.md")
     parser.add_argument("--json", metavar="OUT", help="write the rows as JSON")
     parser.add_argument("--plot", metavar="OUT", help="plot time against robots × regions")
     parser.add_argument("--against", metavar="DIR", help="also run each row with the rmc package in DIR")
@@ -269,10 +301,16 @@ def main(argv: list[str] | None = None) -> int:
     slugs = os.environ.get("SLUGS")
     rows = json.loads(Path(args.rows).read_text(encoding="utf-8")) if args.rows else []
     for family in [] if args.rows else families(args):
-        row = measure(family, args.timeout, slugs, args.against)
-        rows.append(row)
-        print(f"{row['family']}: {row.get('status')} in {row['wall_seconds']} s", file=sys.stderr, flush=True)
-    print(table(rows))
+        rows.append(measure(family, args.timeout, slugs, args.against))
+        print(f"{rows[-1]['family']}: {rows[-1].get('status')} in {rows[-1]['wall_seconds']} s", file=sys.stderr,
+              flush=True)
+        if not args.markdown:
+            print(json.dumps(rows[-1]), flush=True)
+    if args.markdown:
+        print(table(rows))
+    elif args.rows:
+        for r in rows:
+            print(json.dumps(r))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
     if args.plot:
