@@ -1,6 +1,7 @@
 """Benchmark of GR(1) synthesis: rmc on the slugs and deadlock corpora and the examples, beside slugs.
 
-    python bench/synth.py [--filter REGEX] [--heavy] [--strategy] [--timeout S] [--json OUT]
+    python bench/synth.py [--filter REGEX] [--heavy] [--slugs-answered | --slugs-unanswered] [--strategy]
+                          [--timeout S] [--json OUT] [--markdown]
 
 Runs `rmc synth FILE --json` as a whole process per file (what a user waits for: start-up, reading,
 solving) and reports its wall time ("rmc s") and the in-process synthesis time that rmc reports
@@ -13,11 +14,17 @@ to /dev/null) for realizable files and counterstrategies (`--counterstrategy`) f
 Every extracted machine is verified by rmc's independent checker; the checker's own time is reported by
 rmc and subtracted from rmc's wall time, so both tools are timed on the same work.
 Realizability is compared with `expected.tsv`; any disagreement makes the script exit with 1.
+
+`--markdown` prints the two measurement tables of docs/synthesis.md on standard output (the per-file
+lines go to standard error): the files on which slugs answers by `expected.tsv` (a listed time), with
+the rmc/slugs ratios and their geometric mean, and the files on which it gives no answer (`>120`), rmc
+alone. `--slugs-answered` and `--slugs-unanswered` select the files of one table.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import json
 import math
@@ -78,6 +85,11 @@ def heavy(case: Case) -> bool:
         return False
 
 
+def slugs_unanswered(case: Case) -> bool:
+    """Files on which slugs gives no answer in its time limit according to expected.tsv (`>120`)."""
+    return case.slugs_listed.startswith(">")
+
+
 def timed(argv: list[str], timeout: float):
     """(completed process or None on timeout, wall seconds) of one whole process."""
     start = time.perf_counter()
@@ -126,12 +138,119 @@ def run_slugs(case: Case, slugs: str, strategy: bool, timeout: float) -> dict:
     return {"status": f"exit {proc.returncode}", "wall": wall}
 
 
+def measure_in_process(case: Case) -> dict:
+    """What `run_rmc` reports of a corpus file (realizability, no machine), solved in this process by
+    the same reader and solver as `rmc synth`; `wall` is the time of reading and solving."""
+    from rmc.compiler.parser.slugsin import read_slugsin_file
+    from rmc.compiler.synth import synthesize
+
+    start = time.perf_counter()
+    result = synthesize(read_slugsin_file(case.path), robotics_init=case.robotics)
+    return {"status": "ok", "wall": time.perf_counter() - start, "seconds": result.seconds,
+            "realizable": result.realizable, "bdd_nodes_peak": result.bdd_nodes_peak}
+
+
 def fmt_seconds(r: dict) -> str:
     if r.get("status") == "timeout":
         return f">{r['wall']:.0f}"
     if r.get("status") != "ok":
         return r.get("status", "-")
     return f"{r['wall']:.3f}"
+
+
+# ---------------------------------------------------------------- the tables of docs/synthesis.md
+
+ANSWERED_HEADER = ("| file | answer | rmc process s | rmc in-process s | peak BDD nodes | slugs process s "
+                   "| rmc/slugs |\n|---|---|---|---|---|---|---|")
+UNANSWERED_HEADER = "| file | rmc answer | rmc process s | peak BDD nodes |\n|---|---|---|---|"
+
+
+def _answer(r: dict, yes: str, no: str) -> str:
+    if r.get("status") == "timeout":
+        return f"no answer in {r['wall']:.0f} s"
+    if r.get("status") != "ok":
+        return r.get("status", "-")
+    return yes if r["realizable"] else no
+
+
+def _seconds(r: dict, key: str, digits: int) -> str:
+    """A time of a result with `digits` decimals, `>T` after a timeout of T s, "" when not run."""
+    if r.get("status") == "timeout":
+        return f">{r['wall']:.0f}"
+    if r.get("status") != "ok":
+        return ""
+    return f"{r[key]:.{digits}f}"
+
+
+def _line(cells: list[str]) -> str:
+    """A Markdown table row; an empty cell is a single space, as in the docs."""
+    return "|" + "|".join(f" {c} " if c else " " for c in cells) + "|"
+
+
+def _nodes(r: dict) -> str:
+    return f"{r['bdd_nodes_peak']:,}" if r.get("status") == "ok" else ""
+
+
+def slugs_ratio(case: Case) -> float | None:
+    """rmc/slugs of the whole-process times, when both tools answered."""
+    r, s = case.results.get("rmc", {}), case.results.get("slugs", {})
+    if r.get("status") == "ok" and s.get("status") == "ok":
+        return r["wall"] / s["wall"]
+    return None
+
+
+def answered_row(case: Case) -> str:
+    """The row of `case` (measured: `case.results`) in the table of files on which slugs answers."""
+    r, s = case.results["rmc"], case.results.get("slugs", {})
+    q = slugs_ratio(case)
+    cells = [f"`{case.name}`", _answer(r, "yes", "no"), _seconds(r, "wall", 2), _seconds(r, "seconds", 2),
+             _nodes(r), _seconds(s, "wall", 2), "" if q is None else f"{q:.2f}"]
+    return _line(cells)
+
+
+def unanswered_row(case: Case) -> str:
+    """The row of `case` (measured: `case.results`) in the table of files on which slugs gives no answer."""
+    r = case.results["rmc"]
+    cells = [f"`{case.name}`", _answer(r, "realizable", "unrealizable"), _seconds(r, "wall", 1), _nodes(r)]
+    return _line(cells)
+
+
+def geometric_mean_line(answered: list[Case]) -> str | None:
+    """The sentence under the first table: the geometric mean of the ratios and where rmc is slower."""
+    ratios = [(c, q) for c in answered if (q := slugs_ratio(c)) is not None]
+    if not ratios:
+        return None
+    geo = math.exp(statistics.fmean(math.log(q) for _, q in ratios))
+    slower = [c.path.stem for c, q in ratios if q > 1.0]
+    if slower:
+        names = ", ".join(f"`{n}`" for n in slower)
+        where = f"rmc is slower than slugs on {len(slower)} of them ({names})"
+    else:
+        where = "rmc is faster than slugs on every one of them"
+    return f"Geometric mean rmc/slugs over these {len(ratios)} files: **{geo:.2f}**, and {where}."
+
+
+def rmc_alone_line(unanswered: list[Case], timeout: float) -> str:
+    """The sentence under the second table: how many of its files rmc answers."""
+    done = sum(1 for c in unanswered if c.results["rmc"].get("status") == "ok")
+    return f"rmc answers {done} of these {len(unanswered)} within {timeout:.0f} s."
+
+
+def markdown(selected: list[Case], timeout: float) -> str:
+    """Both tables of docs/synthesis.md for the measured `selected` files (a table without files is left
+    out), each followed by its summary sentence."""
+    answered = [c for c in selected if not slugs_unanswered(c)]
+    unanswered = [c for c in selected if slugs_unanswered(c)]
+    parts = []
+    if answered:
+        parts.append("\n".join([ANSWERED_HEADER, *map(answered_row, answered)]))
+        line = geometric_mean_line(answered)
+        if line:
+            parts.append(line)
+    if unanswered:
+        parts.append("\n".join([UNANSWERED_HEADER, *map(unanswered_row, unanswered)]))
+        parts.append(rmc_alone_line(unanswered, timeout))
+    return "\n\n".join(parts) + "\n"
 
 
 PAPER_GARBAGE = {"seconds": 84, "states": 5836, "memory_propositions": 4}
@@ -174,21 +293,41 @@ def main(argv=None) -> int:
     parser.add_argument("--filter", help="only files whose name matches this regular expression")
     parser.add_argument("--heavy", action="store_true", help="only files on which slugs needs >= 1 s")
     parser.add_argument("--ci", action="store_true", help="only files marked ci=yes (and the examples)")
+    answers = parser.add_mutually_exclusive_group()
+    answers.add_argument("--slugs-answered", action="store_true",
+                         help="only files on which slugs answers according to expected.tsv (a listed time)")
+    answers.add_argument("--slugs-unanswered", action="store_true",
+                         help="only files on which slugs gives no answer according to expected.tsv (>120)")
     parser.add_argument("--strategy", action="store_true", help="also extract explicit (counter)strategies")
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds per process (default 120)")
     parser.add_argument("--json", metavar="OUT", help="write all measurements as JSON")
     parser.add_argument("--no-end-to-end", action="store_true",
                         help="skip the garbage-collection example end to end (encoding, revision, strategy)")
+    parser.add_argument("--markdown", action="store_true",
+                        help="print the tables of docs/synthesis.md on standard output, "
+                             "the per-file lines on standard error")
     args = parser.parse_args(argv)
 
     slugs = os.environ.get("SLUGS")
     selected = [c for c in cases()
                 if (not args.filter or re.search(args.filter, c.name))
-                and (not args.heavy or heavy(c)) and (not args.ci or c.ci)]
+                and (not args.heavy or heavy(c)) and (not args.ci or c.ci)
+                and (not args.slugs_answered or not slugs_unanswered(c))
+                and (not args.slugs_unanswered or slugs_unanswered(c))]
     if not selected:
         print("no benchmark files (is ../shared there?)", file=sys.stderr)
         return 1
 
+    with contextlib.redirect_stdout(sys.stderr) if args.markdown else contextlib.nullcontext():
+        status = measure(selected, args, slugs)
+    if args.markdown:
+        sys.stdout.write(markdown(selected, args.timeout))
+    return status
+
+
+def measure(selected: list[Case], args, slugs: str | None) -> int:
+    """Runs and prints every selected file (and the end-to-end example); 1 when an answer differs
+    from expected.tsv."""
     header = f"{'file':<92} {'expected':>8} {'rmc':>5} {'rmc s':>8} {'solve s':>8} {'states':>7} {'peak':>9}"
     if slugs:
         header += f" {'slugs s':>8} {'ratio':>6}"
