@@ -153,6 +153,28 @@ def _row(name: str, t: dict) -> str:
             f"{t['without_input']} | {t['violations']} | {t['goals']} | {t['goals'] / t['robot_hours']:.1f} |")
 
 
+COMPILE_HEADER = "| variant | strategy states | transitions | memory propositions | compile s |\n|---|---|---|---|---|"
+PROPOSITIONS_HEADER = ("| dynamic obstacles | rmc propositions (paper's count) | rmc Boolean variables | realizable | "
+                       "baseline propositions | baseline realizable | paper: ours | paper: baseline |\n"
+                       "|---|---|---|---|---|---|---|---|")
+
+
+def compile_row(name: str, s: dict) -> str:
+    """A row of Fig. 1's compile table from an `rmc compile --json` summary; every column but the
+    last (seconds) is deterministic (`tests/test_docs_tables.py`)."""
+    return (f"| {name} | {s['strategy_states']:,} | {s['strategy_transitions']:,} | {s['memory_propositions']} | "
+            f"{s['process_seconds']} |")
+
+
+def propositions_row(row: dict) -> str:
+    """A row of Sect. 7.2's table from a row of `bench/propositions.py --json`."""
+    yes = {True: "yes", False: "no", None: "-"}
+    o, b, p = row["ours"], row["baseline"], row["paper"]
+    return (f"| {row['obstacles']} | {o['propositions']} | {o['bits']} | {yes[o.get('realizable')]} | "
+            f"{b['propositions']} | {yes[b.get('realizable')]} | {p['ours']} | "
+            f"{p['baseline'] if p['baseline'] is not None else '-'} |")
+
+
 HEADER = ("| variant | runs | collisions | static collisions | min clearance (m) | deadlocks | resolved | "
           "unresolved, run over first | answered | unanswered (red) | no input | assumption violations | "
           "goals reached | goals per robot-hour |\n"
@@ -272,10 +294,9 @@ def main(argv=None) -> int:
     for name in VARIANTS:
         w(_row(f"({LETTERS[list(VARIANTS).index(name)]}) {name}", totals(e1_runs[name])))
     w("")
-    w("| variant | strategy states | transitions | memory propositions | compile s |\n|---|---|---|---|---|")
+    w(COMPILE_HEADER)
     for name, s in e1_compiled.items():
-        w(f"| {name} | {s['strategy_states']:,} | {s['strategy_transitions']:,} | {s['memory_propositions']} | "
-          f"{s['process_seconds']} |")
+        w(compile_row(name, s))
     w(f"\n![Fig. 1](figures/fig1.png)\n\nSeed {stuck}: the first seed whose run without resolution has an "
       "unresolved deadlock (crosses: sensed deadlocks, green resolved, red not).\n")
 
@@ -319,13 +340,9 @@ def main(argv=None) -> int:
     w(f"![garbage run](figures/garbage_run.png)\n\nSeed {resolved_seed}, integrated.\n")
 
     w("## Sect. 7.2: propositions against the number of dynamic obstacles\n")
-    w("| dynamic obstacles | rmc propositions (paper's count) | rmc Boolean variables | realizable | "
-      "baseline propositions | baseline realizable | paper: ours | paper: baseline |\n|---|---|---|---|---|---|---|---|")
-    yes = {True: "yes", False: "no"}
+    w(PROPOSITIONS_HEADER)
     for row in props:
-        o, b, p = row["ours"], row["baseline"], row["paper"]
-        w(f"| {row['obstacles']} | {o['propositions']} | {o['bits']} | {yes[o['realizable']]} | {b['propositions']} | "
-          f"{yes[b['realizable']]} | {p['ours']} | {p['baseline'] if p['baseline'] is not None else '-'} |")
+        w(propositions_row(row))
     w("\nrmc's encoding does not depend on the number of obstacles; `docs/deadlock.md` explains the "
       "difference in counts (the paper counts no memories; its baseline leaves out the garbage propositions).\n")
 

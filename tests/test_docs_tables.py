@@ -48,3 +48,42 @@ def test_the_rules_table_has_todays_corridor_rows(tmp_path):
     assert [r.split(" | ")[0][2:] for r in rows[::2]] == list(revision.RULE_MISSIONS), "two rows per mission"
     corridor = next(iter(revision.RULE_MISSIONS))
     assert revision.rule_rows(corridor, tmp_path) == rows[:2]
+
+
+paper = _script("paper")
+propositions = _script("propositions")
+PAPER_DOC = (REPO / "docs" / "paper.md").read_text(encoding="utf-8").splitlines()
+
+
+def _table(doc: list[str], header: str) -> list[str]:
+    start = doc.index(header.splitlines()[0])
+    assert doc[start + 1] == header.splitlines()[1]
+    rows = []
+    for line in doc[start + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append(line)
+    return rows
+
+
+@pytest.mark.parametrize("variant", ["separation", "no resolution"])
+def test_the_paper_fig1_compile_rows_have_todays_sizes(variant, tmp_path):
+    """docs/paper.md (bench/paper.py): the strategy's states and transitions and the memory
+    propositions of the two small variants of Fig. 1, compiled now as the script compiles them."""
+    documented = next(r for r in _table(PAPER_DOC, paper.COMPILE_HEADER) if r.startswith(f"| {variant} |"))
+    mission = paper.variant("example1", tmp_path, mission_extra="dynamic obstacles\n")
+    summary = paper.compile_variant(mission, paper.VARIANTS[variant], tmp_path / "out")
+    assert _without_time(paper.compile_row(variant, summary)) == _without_time(documented)
+
+
+def test_the_paper_propositions_table_has_todays_counts():
+    """docs/paper.md, Sect. 7.2: every column but realizability, from the front end."""
+    rows = _table(PAPER_DOC, paper.PROPOSITIONS_HEADER)
+    measured = propositions.measure(decide=False)
+    assert len(rows) == len(measured)
+
+    def counts(line: str) -> list[str]:
+        cells = line.split("|")[1:-1]
+        return [c.strip() for k, c in enumerate(cells) if k not in (3, 5)]
+
+    assert [counts(paper.propositions_row(r)) for r in measured] == [counts(r) for r in rows]
