@@ -9,8 +9,8 @@ the iterations, the forbidden fraction and the revision time. `--markdown` print
 docs/deadlock.md has it; every column but the time is deterministic, and
 `tests/test_docs_tables.py` recomputes them for the small missions and compares with the docs.
 
-`--rules` compares Eq. (2) with the dead-end wait (`--dead-end-wait`) on the corridor and on the walled
-house of `bench/paper.py` (the table of docs/deadlock.md, "The dead-end wait").
+`--rules` compares Eq. (2) with the dead-end wait (`--dead-end-wait`) and the detour (`--detour`) on the
+corridor and on the missions of `bench/paper.py` (the table of docs/deadlock.md, "The detour").
 """
 
 from __future__ import annotations
@@ -32,31 +32,36 @@ MISSIONS = {
 }
 HEADER = ("| mission | before | after | mined (never / again) | iterations | forbidden fraction | revision s |\n"
           "|---|---|---|---|---|---|---|")
-RULES = {"Eq. (2)": False, "dead-end wait": True}       # rule -> dead_end_wait
+RULES = {"Eq. (2)": {}, "dead-end wait": {"dead_end_wait": True}, "detour": {"detour": True}}   # -> passes
 RULE_MISSIONS = {       # the table's first cell -> the mission
     "`tests/data/corridor`": "tests/data/corridor/corridor.rml",
     "`examples/garbage_collection` (walled house of `bench/paper.py`)": "walled house",
+    "`examples/example1` (with `dynamic obstacles`, as in `bench/paper.py`)": "example1 with obstacles",
+    "`examples/quadrotors`": "examples/quadrotors/quadrotors.rml",
 }
 RULES_HEADER = ("| mission | rule | mined (never / again) | forbidden fraction |\n"
                 "|---|---|---|---|")
 
 
-def _walled_house(build: Path) -> Path:
-    """The garbage-collection mission on the map with walls and doors of `bench/paper.py`."""
+def _variant(name: str, build: Path) -> Path:
+    """The missions of `bench/paper.py`: the garbage collection on the map with walls and doors, and
+    example1 with `dynamic obstacles`."""
     spec = importlib.util.spec_from_file_location("bench_paper", REPO / "bench" / "paper.py")
     paper = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(paper)
-    return paper.variant("garbage_collection", build, map_extra=paper.HOUSE_WALLS)
+    if name == "walled house":
+        return paper.variant("garbage_collection", build, map_extra=paper.HOUSE_WALLS)
+    return paper.variant("example1", build, mission_extra="dynamic obstacles\n")
 
 
-def measure(path: str | Path, *, dead_end_wait: bool = False) -> dict:
-    """Revise one mission (the repository's copy of `rmc` on the path), with Eq. (2)'s rule or the
-    dead-end wait."""
+def measure(path: str | Path, *, dead_end_wait: bool = False, detour: bool = False) -> dict:
+    """Revise one mission (the repository's copy of `rmc` on the path), with Eq. (2)'s rule, the
+    dead-end wait or the detour."""
     from rmc.compiler.driver import compile_spec
     from rmc.compiler.passes import default_pipeline
     from rmc.compiler.revise import NEVER, revise
 
-    passes = default_pipeline(dead_end_wait=dead_end_wait)
+    passes = default_pipeline(dead_end_wait=dead_end_wait, detour=detour)
     revision = revise(compile_spec(REPO / path, passes=passes).spec)
     never = sum(a.kind == NEVER for a in revision.assumptions)
     return {"mission": path, "before": revision.realizable_before, "after": revision.realizable,
@@ -83,14 +88,14 @@ def _fraction(r: dict) -> str:
 
 
 def rule_rows(mission: str, build: Path) -> list[str]:
-    """The rows of the rules table for one mission of `RULE_MISSIONS`, one per rule (the mission
-    named in the first)."""
+    """The rows of the rules table for one mission of `RULE_MISSIONS`, one per rule of `RULES` (the
+    mission named in the first)."""
     path = RULE_MISSIONS[mission]
-    if path == "walled house":
-        path = _walled_house(build)
+    if not path.endswith(".rml"):
+        path = _variant(path, build)
     rows = []
-    for k, (rule, wait) in enumerate(RULES.items()):
-        r = measure(path, dead_end_wait=wait)
+    for k, (rule, options) in enumerate(RULES.items()):
+        r = measure(path, **options)
         first = "| |" if k else f"| {mission} |"
         rows.append(f"{first} {rule} | {r['mined']} ({r['never']} / {r['again']}) | {_fraction(r)} |")
     return rows
@@ -102,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--markdown", action="store_true", help="print the table of docs/deadlock.md")
     parser.add_argument("--json", metavar="OUT", help="write the rows as JSON")
     parser.add_argument("--rules", action="store_true",
-                        help="Eq. (2) against the dead-end wait (the table of docs/deadlock.md, \"The dead-end wait\")")
+                        help="Eq. (2) against the dead-end wait and the detour (the table of docs/deadlock.md, \"The detour\")")
     args = parser.parse_args(argv)
     if args.rules:
         print(RULES_HEADER)

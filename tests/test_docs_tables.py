@@ -41,13 +41,16 @@ def test_the_results_table_has_todays_deterministic_columns(mission):
 
 
 def test_the_rules_table_has_todays_corridor_rows(tmp_path):
-    """The table of "The dead-end wait": its header, its missions, and both rows of the corridor."""
+    """The table of the rules (docs/deadlock.md, "The detour"): its header, its missions, and the
+    corridor's row for each rule."""
     start = DOC.index(revision.RULES_HEADER.splitlines()[0])
     assert DOC[start + 1] == revision.RULES_HEADER.splitlines()[1]
-    rows = DOC[start + 2:start + 2 + 2 * len(revision.RULE_MISSIONS)]
-    assert [r.split(" | ")[0][2:] for r in rows[::2]] == list(revision.RULE_MISSIONS), "two rows per mission"
+    per = len(revision.RULES)
+    rows = DOC[start + 2:start + 2 + per * len(revision.RULE_MISSIONS)]
+    assert [r.split(" | ")[0][2:] for r in rows[::per]] == list(revision.RULE_MISSIONS), "a row per rule"
+    assert [r.split(" | ")[1] for r in rows] == list(revision.RULES) * len(revision.RULE_MISSIONS)
     corridor = next(iter(revision.RULE_MISSIONS))
-    assert revision.rule_rows(corridor, tmp_path) == rows[:2]
+    assert revision.rule_rows(corridor, tmp_path) == rows[:per]
 
 
 paper = _script("paper")
