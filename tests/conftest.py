@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import difflib
+import importlib.util
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -12,6 +14,30 @@ REPO = Path(__file__).resolve().parent.parent
 EXAMPLES = REPO / "examples"
 GOLDEN = Path(__file__).resolve().parent / "golden"
 SHARED = Path(os.environ.get("RMC_SHARED", REPO.parent / "shared"))
+
+
+def bench_script(name: str):
+    """A script of bench/ as a module (registered, as dataclasses need their module)."""
+    spec = importlib.util.spec_from_file_location(f"bench_{name}", REPO / "bench" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def doc_table(lines: list[str], header: str, after: int = 0) -> list[str]:
+    """The rows of the table of a document (its lines) headed by the two lines of `header` (the first
+    such table from line `after` on)."""
+    heading, separator = header.splitlines()
+    assert heading in lines[after:], f"no table headed {heading!r}"
+    start = lines.index(heading, after)
+    assert lines[start + 1] == separator, f"the table {heading!r} has another separator"
+    rows = []
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append(line)
+    return rows
 
 
 def pytest_addoption(parser):

@@ -4,25 +4,14 @@ deterministic columns are recomputed and compared with the docs (times, nodes an
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 
 import pytest
 
-from conftest import REPO
+from conftest import REPO, bench_script, doc_table
 
 
-def _script(name: str):
-    """A script of bench/ as a module (registered, so that its dataclasses can find their module)."""
-    spec = importlib.util.spec_from_file_location(f"bench_{name}", REPO / "bench" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-propositions = _script("propositions")
-scaling = _script("scaling")
+propositions = bench_script("propositions")
+scaling = bench_script("scaling")
 DOC = (REPO / "docs" / "deadlock.md").read_text(encoding="utf-8").splitlines()
 
 
@@ -33,16 +22,7 @@ def _cells(line: str) -> list[str]:
 
 def _table(header: str) -> tuple[list[str], list[str]]:
     """The headings and the row lines of the docs' table whose two heading lines are `header`."""
-    heading, separator = header.splitlines()
-    assert heading in DOC, f"docs/deadlock.md has no table headed {heading!r}"
-    start = DOC.index(heading)
-    assert DOC[start + 1] == separator
-    rows = []
-    for line in DOC[start + 2:]:
-        if not line.startswith("|"):
-            break
-        rows.append(line)
-    return _cells(heading), rows
+    return _cells(header.splitlines()[0]), doc_table(DOC, header)
 
 
 def _by_heading(headings: list[str], line: str) -> dict[str, str]:

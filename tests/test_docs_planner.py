@@ -4,16 +4,13 @@ Times are never compared."""
 
 from __future__ import annotations
 
-import importlib.util
 import re
 
 import pytest
 
-from conftest import REPO
+from conftest import REPO, bench_script, doc_table
 
-spec = importlib.util.spec_from_file_location("bench_planner", REPO / "bench" / "planner.py")
-planner = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(planner)
+planner = bench_script("planner")
 
 DOC = (REPO / "docs" / "planner.md").read_text(encoding="utf-8").splitlines()
 # a number, or several joined by " / ", each optionally followed by "×"
@@ -32,14 +29,7 @@ def _without_numbers(line: str) -> str:
 
 
 def _documented_rows() -> list[str]:
-    benchmark = DOC.index("## Benchmark")
-    start = DOC.index(planner.HEADER.splitlines()[0], benchmark)
-    rows = []
-    for line in DOC[start + 2:]:
-        if not line.startswith("|"):
-            break
-        rows.append(line)
-    return rows
+    return doc_table(DOC, planner.HEADER, DOC.index("## Benchmark"))
 
 
 def _measurements() -> dict[str, float]:

@@ -7,27 +7,16 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import importlib.util
-import sys
 
 import pytest
 
-from conftest import REPO, SHARED
+from conftest import REPO, SHARED, bench_script
 
 if not (SHARED / "benchmarks").is_dir():
     pytest.skip("../shared/benchmarks is not available (a user's clone has none)", allow_module_level=True)
 
 
-def _script(name: str):
-    """A script of bench/ as a module (registered, as its dataclasses need)."""
-    spec = importlib.util.spec_from_file_location(f"bench_{name}", REPO / "bench" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-synth = _script("synth")
+synth = bench_script("synth")
 DOC = (REPO / "docs" / "synthesis.md").read_text(encoding="utf-8").splitlines()
 CASES = {case.name: case for case in synth.cases()}
 

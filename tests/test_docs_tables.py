@@ -3,25 +3,16 @@ column is recomputed for the small missions and compared with the docs (times ar
 
 from __future__ import annotations
 
-import importlib.util
-
 import pytest
 
-from conftest import REPO
-
-
-def _script(name: str):
-    spec = importlib.util.spec_from_file_location(f"bench_{name}", REPO / "bench" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from conftest import REPO, bench_script, doc_table
 
 
 def _without_time(line: str) -> str:
     return line.rsplit("|", 2)[0]
 
 
-revision = _script("revision")
+revision = bench_script("revision")
 DOC = (REPO / "docs" / "deadlock.md").read_text(encoding="utf-8").splitlines()
 
 
@@ -53,27 +44,16 @@ def test_the_rules_table_has_todays_corridor_rows(tmp_path):
     assert revision.rule_rows(corridor, tmp_path) == rows[:per]
 
 
-paper = _script("paper")
-propositions = _script("propositions")
+paper = bench_script("paper")
+propositions = bench_script("propositions")
 PAPER_DOC = (REPO / "docs" / "paper.md").read_text(encoding="utf-8").splitlines()
-
-
-def _table(doc: list[str], header: str) -> list[str]:
-    start = doc.index(header.splitlines()[0])
-    assert doc[start + 1] == header.splitlines()[1]
-    rows = []
-    for line in doc[start + 2:]:
-        if not line.startswith("|"):
-            break
-        rows.append(line)
-    return rows
 
 
 @pytest.mark.parametrize("variant", ["separation", "no resolution"])
 def test_the_paper_fig1_compile_rows_have_todays_sizes(variant, tmp_path):
     """docs/paper.md (bench/paper.py): the strategy's states and transitions and the memory
     propositions of the two small variants of Fig. 1, compiled now as the script compiles them."""
-    documented = next(r for r in _table(PAPER_DOC, paper.COMPILE_HEADER) if r.startswith(f"| {variant} |"))
+    documented = next(r for r in doc_table(PAPER_DOC, paper.COMPILE_HEADER) if r.startswith(f"| {variant} |"))
     mission = paper.variant("example1", tmp_path, mission_extra="dynamic obstacles\n")
     summary = paper.compile_variant(mission, paper.VARIANTS[variant], tmp_path / "out")
     assert _without_time(paper.compile_row(variant, summary)) == _without_time(documented)
@@ -81,7 +61,7 @@ def test_the_paper_fig1_compile_rows_have_todays_sizes(variant, tmp_path):
 
 def test_the_paper_propositions_table_has_todays_counts():
     """docs/paper.md, Sect. 7.2: every column but realizability, from the front end."""
-    rows = _table(PAPER_DOC, paper.PROPOSITIONS_HEADER)
+    rows = doc_table(PAPER_DOC, paper.PROPOSITIONS_HEADER)
     measured = propositions.measure(decide=False)
     assert len(rows) == len(measured)
 
