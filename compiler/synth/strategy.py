@@ -240,10 +240,10 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_stat
     dst = np.concatenate(succ_dst) if succ_dst else np.zeros(0, dtype=np.int64)
     order = np.lexsort((dst, src))
     src, dst = src[order], dst[order]
-    offsets = np.searchsorted(src, np.arange(count + 1)).astype(np.int64)
+    offsets = np.searchsorted(src, np.arange(count + 1)).astype(np.int64, copy=False)
 
-    arrays = NodeArrays(_valuations(node_keys[:, :words], width),
-                        node_keys[:, words:].astype(np.int64), offsets, dst.astype(np.int64))
+    arrays = NodeArrays(_valuations(node_keys[:, :words], width), node_keys[:, words:].astype(np.int64),
+                        offsets, dst.astype(np.int64, copy=False))   # no copy of the millions of edges
     return Machine(STRATEGY, g.spec, g.inputs, g.outputs, NodeTable(arrays), tuple(range(n_init)),
                    robotics_init=robotics_init, recovery=strategy.tolerated is not None)
 
