@@ -26,6 +26,7 @@ targets it gave them.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import numbers
@@ -179,9 +180,20 @@ class RobotObservation:
 
 
 @dataclass(frozen=True)
+class Obstacle(Agent):
+    """A dynamic obstacle in view (docs/controller.md, "Running on a robot"): its centre `position` (m)
+    and `velocity` (m/s) in the map's frame, the `radius` (m) of the circle, or in 3D of the cylinder
+    of full `height`, that holds its body, and `epsilon` (m), the margin its sensing may be off by.
+    Not `cooperative` unless it runs this planner too: the robots then take the whole avoidance on
+    themselves and keep the room they need to stop."""
+
+    cooperative: bool = False
+
+
+@dataclass(frozen=True)
 class Observation:
-    """One observation of the world at `time` (s): every robot, the dynamic obstacles in view (as
-    `agents.Agent`; `cooperative` ones avoid the robots too) and the global sensors."""
+    """One observation of the world at `time` (s): every robot, the dynamic obstacles in view
+    (`Obstacle`s, or any `agents.Agent`; `cooperative` ones avoid the robots too) and the global sensors."""
 
     time: float
     robots: Mapping[str, RobotObservation]
@@ -244,9 +256,9 @@ def _vector(what: str, v: object, dimension: int, map_name: str) -> None:
 
 
 def _choices(name: object, known: Sequence[str], kind: str) -> str:
-    """`(did you mean 'x'? <kind>: a, b)` for an unknown name."""
-    close = difflib.get_close_matches(name, known, n=1) if isinstance(name, str) else []
-    hint = f"did you mean {close[0]!r}? " if close else ""
+    """`(did you mean 'x' or 'y'? <kind>: a, b)` for an unknown name (up to three close matches)."""
+    close = difflib.get_close_matches(name, known, n=3) if isinstance(name, str) else []
+    hint = f"did you mean {' or '.join(map(repr, close))}? " if close else ""
     return f" ({hint}{kind}: {', '.join(known)})" if known else f" (there are no {kind})"
 
 
@@ -261,9 +273,37 @@ def _flags(where: str, attr: str, flags: object, known: Sequence[str], kind: str
             raise ControllerError(f"{where}{attr}[{_plain(name)}] = {_plain(value)} is not a bool")
 
 
+def _adopted(value: Any, cls: type) -> Any:
+    """`value` as a `cls` when it is one of the same-named dataclass with the same fields from another
+    copy of this runtime (each package carries one, and rmc has its own), so that an observation
+    built with `rmc.runtime` steps a package's controller; anything else unchanged."""
+    if isinstance(value, cls) or type(value).__name__ != cls.__name__ or not dataclasses.is_dataclass(value):
+        return value
+    names = [f.name for f in dataclasses.fields(cls)]
+    if [f.name for f in dataclasses.fields(value)] != names:
+        return value
+    return cls(**{name: getattr(value, name) for name in names})
+
+
+def _own(obs: Any) -> Any:
+    """An observation whose parts (robots, obstacles) made by another copy of the runtime are made
+    again with this one's classes (`_adopted`); the same object when none is."""
+    obs = _adopted(obs, Observation)
+    if not isinstance(obs, Observation):
+        return obs
+    robots, obstacles = obs.robots, obs.obstacles
+    if isinstance(robots, Mapping) and any(type(o) is not RobotObservation for o in robots.values()):
+        robots = {name: _adopted(o, RobotObservation) for name, o in robots.items()}
+    if (isinstance(obstacles, (list, tuple)) and any(not isinstance(o, Agent) for o in obstacles)):
+        obstacles = [_adopted(_adopted(o, Obstacle), Agent) for o in obstacles]
+    if robots is obs.robots and obstacles is obs.obstacles:
+        return obs
+    return replace(obs, robots=robots, obstacles=obstacles)
+
+
 def _obstacle(what: str, o: object, dimension: int, map_name: str) -> None:
     if not isinstance(o, Agent):
-        raise ControllerError(f"{what} = {_plain(o)} is not an Agent (rmc.runtime.agents.Agent)")
+        raise ControllerError(f"{what} = {_plain(o)} is not an Agent (give an Obstacle(position, velocity, radius))")
     _vector(f"{what}.position", o.position, dimension, map_name)
     _vector(f"{what}.velocity", o.velocity, dimension, map_name)
     if _real(f"{what}.radius", o.radius, LIMIT) <= 0:
@@ -331,6 +371,7 @@ class Commands:
     stepped: bool
     deadlock: DeadlockEvent | None = None
     violations: tuple[Violation, ...] = ()
+    late: bool = False           # the observation came more than 1.5 planning periods after the last one
 
     def __getitem__(self, robot: str) -> RobotCommand:
         return self.robots[robot]
@@ -377,8 +418,37 @@ class Controller:
         self.violations: list[Violation] = []
         self.time: float | None = None               # of the last observation taken
         self.outside: set[str] = set()               # robots now outside every region
+        self.late_steps = 0                          # observations that came late (`Commands.late`)
         self._names = {r.name: (tuple(s for s, _v in r.sensors), tuple(x for x, _on, _d in r.actions))
                        for r in pkg.robots}
+
+    def __repr__(self) -> str:
+        """The mission, its map and regions, each robot's model, region, target and active actions, and
+        the strategy's state (one line each)."""
+        pkg, ws, a = self.package, self.workspace, self.automaton
+        names = [r.name for r in ws.regions]
+        shown = ", ".join(names[:12]) + (f", … ({len(names) - 12} more)" if len(names) > 12 else "")
+        lines = [f"<Controller of mission {pkg.manifest.get('mission', '?')!r}: map {ws.name!r} "
+                 f"({ws.dimension}D), regions {shown}"]
+        out = self.outputs()
+        for r in pkg.robots:
+            if self.state is None:
+                where = f"starts in {r.start or names[0]}"
+            else:
+                where = f"in {self.regions[r.name]}, sent to {out[r.target]}"
+                if r.name in self.outside:
+                    where += ", now outside every region"
+            actions = [name for name, on, _done in r.actions if out.get(on)]
+            where += f", active: {', '.join(actions)}" if actions else ""
+            lines.append(f"  robot {r.name} ({r.model.name}, radius {r.model.radius:g} m, "
+                         f"top speed {r.model.max_speed:g} m/s): {where}")
+        if self.state is None:
+            lines.append(f"  strategy: {len(a):,} states, not started (step it with an Observation)>")
+        else:
+            goal = f", pursuing goal {int(a.goal[self.state]) + 1} of {a.goals}"
+            lines.append(f"  strategy: state {self.state} of {len(a):,}{goal}; last observation at "
+                         f"t = {self.time:g} s>")
+        return "\n".join(lines)
 
     # ---------------------------------------------------------------------------- helpers
 
@@ -480,7 +550,15 @@ class Controller:
         accelerations, when given) of the map's dimension in finite real numbers, finite headings,
         sensors and action completions of known names given as bools, obstacles as `Agent`s with
         finite values and a positive radius, and a finite time no earlier than the last observation's
-        (the same time again is allowed). Changes nothing."""
+        (the same time again is allowed). Changes nothing.
+
+        Parts made with another copy of the runtime (`rmc.runtime`'s classes given to a package's
+        controller, which runs on the package's own copy) are taken as this copy's."""
+        self._checked(obs)
+
+    def _checked(self, obs: Observation) -> Observation:
+        """`validate`; the observation in this copy's classes (`_own`)."""
+        obs = _own(obs)
         if not isinstance(obs, Observation):
             raise ControllerError(f"observation: expected an Observation, not {type(obs).__name__}")
         n, map_name = self.workspace.dimension, self.workspace.name
@@ -492,14 +570,14 @@ class Controller:
         if not isinstance(robots, Mapping):
             raise ControllerError(f"observation: robots = {_plain(robots)} is not a mapping of robot names to "
                                   "RobotObservation")
+        extra = next((r for r in robots if r not in self._names), None)
+        if extra is not None:
+            raise ControllerError(f"observation: unknown robot {_plain(extra)}"
+                                  + _choices(extra, self.robots, "robots of this mission"))
         missing = [r for r in self.robots if r not in robots]
         if missing:
             raise ControllerError("observation: no state for robot" + ("s " if len(missing) > 1 else " ")
                                   + ", ".join(missing))
-        if len(robots) != len(self.robots):
-            extra = next(r for r in robots if r not in self._names)
-            raise ControllerError(f"observation: unknown robot {_plain(extra)}"
-                                  + _choices(extra, self.robots, "robots of this mission"))
         for name in self.robots:
             o = robots[name]
             what = f"observation: robot {name}"
@@ -521,11 +599,14 @@ class Controller:
         for i, x in enumerate(obs.obstacles):
             label = getattr(x, "name", "")
             _obstacle(f"observation: obstacles[{i}]" + (f" ({label!r})" if label else ""), x, n, map_name)
+        return obs
 
     def step(self, obs: Observation) -> Commands:
         """Take one observation (checked first by `validate`: nothing of a rejected one is used) and
         answer every robot's command."""
-        self.validate(obs)
+        obs = self._checked(obs)
+        late = self.time is not None and obs.time - self.time > 1.5 * self.settings.dt
+        self.late_steps += late
         self.time = float(obs.time)
         pkg, a = self.package, self.automaton
         seen = {r.name: self._sense_region(r, obs.robots[r.name].position) for r in pkg.robots}
@@ -545,7 +626,7 @@ class Controller:
             for r in self.robots:
                 self.sensor.reset(r)
             self.regions = regions
-            return Commands(obs.time, self._plan(obs, regions), self.state, False, None, excursions)
+            return Commands(obs.time, self._plan(obs, regions), self.state, False, None, excursions, late)
         if self.state is not None:
             speeds = {r: float(np.linalg.norm(obs.robots[r].velocity)) for r in self.robots}
             positions = {r: obs.robots[r].position for r in self.robots}
@@ -601,7 +682,7 @@ class Controller:
             self._last_step = obs.time
             self.inputs = inputs
         self.regions = regions
-        return Commands(obs.time, self._plan(obs, regions), self.state, stepped, event, violations)
+        return Commands(obs.time, self._plan(obs, regions), self.state, stepped, event, violations, late)
 
     def _event(self, time: float, d: Detection, regions, out, *, answered: bool) -> DeadlockEvent:
         """Record a sensed deadlock. A detection of the same robots in the same regions, heading for the

@@ -1,8 +1,9 @@
 """What a controller package carries is checked before it is used: hashes, bounded reads, typed fields.
 
 A package is data read at import (`rmc.runtime.controller.Package.load`) from files anyone may have
-edited or damaged. `data/manifest.json` lists the sha256 of every other data file and of the
-generated `__init__.py` and `__main__.py`; `Package.load` checks the data files' hashes first, then
+edited or damaged. `data/manifest.json` lists the sha256 of every other data file, of the
+generated `__init__.py` and `__main__.py` and of the package's copy of the runtime (`RUNTIME_FILES`);
+`Package.load` checks the data files' hashes first, then
 reads every document field by field with the helpers here (never `assert`: checks must hold under
 `python -O`), inflating compressed arrays only up to the size their header implies. A field that
 is not what this runtime wrote raises `DataError`, whose message names the field; the loader
@@ -36,6 +37,15 @@ from typing import Any, Iterable
 MANIFEST = "manifest.json"
 DATA_FILES = ("assumptions.json", "automaton.json", "models.json", "workspace.json")
 CODE_FILES = ("__init__.py", "__main__.py")
+# A package carries its own copy of the runtime (rmc.runtime and rmc.stdlib, under `_rmc/` beside
+# `data/`), so that it installs with numpy and scipy alone; `code` lists their sha256 too.
+RUNTIME = "_rmc"
+RUNTIME_FILES = tuple(f"{RUNTIME}/{name}" for name in (
+    "__init__.py", "runtime/__init__.py", "runtime/agents.py", "runtime/automaton.py", "runtime/controller.py",
+    "runtime/data/tracking_errors.json", "runtime/deadlock.py", "runtime/geometry.py", "runtime/integrity.py",
+    "runtime/iris.py", "runtime/models.py", "runtime/monitor.py", "runtime/navigable.py", "runtime/planner.py",
+    "runtime/qp.py", "runtime/simulator.py", "runtime/tracking.py", "runtime/waypoints.py", "runtime/workspace.py",
+    "stdlib/__init__.py", "stdlib/models.json"))
 MAX_FILE_BYTES = 128 * 2**20      # no data file of a package this runtime writes comes near
 MAX_ARRAY_BYTES = 128 * 2**20     # one inflated array of the automaton
 MAX_ITEMS = 1_000_000             # entries of one list of a document
@@ -292,8 +302,8 @@ def check_manifest(doc: Any, automaton: Any, workspace: Any, workspace_sha256: s
     files = obj(doc["files"], "files", DATA_FILES)
     for name in DATA_FILES:
         _sha256(files[name], at("files", name))
-    code = obj(doc["code"], "code", CODE_FILES)
-    for name in CODE_FILES:
+    code = obj(doc["code"], "code", CODE_FILES, RUNTIME_FILES)
+    for name in code:
         _sha256(code[name], at("code", name))
 
     variables = {v.name: v for v in automaton.variables}
@@ -398,8 +408,9 @@ def check_manifest(doc: Any, automaton: Any, workspace: Any, workspace_sha256: s
 def verify(path: str | Path) -> list[str]:
     """Every problem of a package (given as its data directory, import package or project folder),
     one sentence each; empty when the package is exactly what its manifest says. Beyond what import
-    checks (hashes of the data files, every field), it reports edited `__init__.py`/`__main__.py`,
-    files in `data/` that the manifest does not list, and a package of another rmc version."""
+    checks (hashes of the data files, every field), it reports edited code (`__init__.py`, `__main__.py`,
+    the copy of the runtime), files in `data/` or in the copy that the manifest does not list, and a
+    package of another rmc version."""
     from .. import __version__
     from .controller import ControllerError, Package, data_directory, read_manifest
 
@@ -411,7 +422,7 @@ def verify(path: str | Path) -> list[str]:
     try:
         manifest = read_manifest(data)
         files = obj(manifest.get("files"), "files", DATA_FILES)
-        code = obj(manifest.get("code"), "code", CODE_FILES)
+        code = obj(manifest.get("code"), "code", CODE_FILES, RUNTIME_FILES)
     except (OSError, DataError) as exc:
         return [f"{data / MANIFEST}: {exc}"]
     for name in DATA_FILES:
@@ -423,7 +434,7 @@ def verify(path: str | Path) -> list[str]:
         if digest(content) != files[name]:
             problems.append(f"{data / name}: does not match its sha256 in the manifest (changed or damaged)")
     damaged = bool(problems)
-    for name in CODE_FILES:
+    for name in sorted(code, key=lambda n: (n not in CODE_FILES, n)):
         file = data.parent / name
         try:
             content = read_bytes(file)
@@ -434,6 +445,8 @@ def verify(path: str | Path) -> list[str]:
             problems.append(f"{file}: was edited (it is not the code rmc generated for this package)")
     extra = sorted(p.name for p in data.iterdir() if p.name not in DATA_FILES + (MANIFEST,))
     problems += [f"{data / name}: is not a file of this package (the manifest does not list it)" for name in extra]
+    problems += [f"{data.parent / name}: is not a file of this package (the manifest does not list it)"
+                 for name in _runtime_copy(data.parent) if name not in code]
     if manifest.get("rmc_version") != __version__:
         problems.append(f"{data / MANIFEST}: the package was generated by rmc {show(manifest.get('rmc_version'))}, "
                         f"this is rmc {__version__}")
@@ -443,3 +456,13 @@ def verify(path: str | Path) -> list[str]:
         except ControllerError as exc:
             problems.append(str(exc))
     return problems
+
+
+def _runtime_copy(package: Path) -> list[str]:
+    """The files of a package's copy of the runtime, relative to the package (compiled bytecode left out:
+    Python writes it there on import)."""
+    root = package / RUNTIME
+    if not root.is_dir() or root.is_symlink():
+        return []
+    return sorted(p.relative_to(package).as_posix() for p in root.rglob("*")
+                  if not p.is_dir() and "__pycache__" not in p.parts and p.suffix != ".pyc")

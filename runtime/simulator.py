@@ -700,9 +700,16 @@ def _check_output(option: str, target: str) -> None:
         raise ControllerError(f"--{option}: cannot write `{target}`: permission denied")
 
 
+def _have(module: str) -> bool:
+    """Whether `module` can be imported (a package's own copy of the runtime may run without it)."""
+    import importlib.util
+
+    return importlib.util.find_spec(module) is not None
+
+
 def check_arguments(args: argparse.Namespace) -> None:
     """Raise ControllerError for options the simulator cannot run with (values argparse did not
-    parse itself, figures that cannot be written)."""
+    parse itself, figures that cannot be written or drawn without matplotlib)."""
     for name in ("seed", "obstacles", "duration"):
         value = getattr(args, name)
         if not _valid(name, value):
@@ -711,6 +718,9 @@ def check_arguments(args: argparse.Namespace) -> None:
         raise ControllerError(f"--kind takes one of {', '.join(KINDS)}, not {args.kind!r}")
     for option in FIGURES:
         if getattr(args, option):
+            if not _have("matplotlib"):
+                raise ControllerError(f"--{option} needs matplotlib, which is not installed "
+                                      "(pip install matplotlib, or leave the option out)")
             _check_output(option, getattr(args, option))
 
 
@@ -728,7 +738,7 @@ def run(package: Package | str | Path, args: argparse.Namespace, *, out=None) ->
     check_arguments(args)
     bar = None
     progress = None
-    if not args.json and sys.stderr.isatty():
+    if not args.json and sys.stderr.isatty() and _have("rich"):
         from rich.progress import Progress
 
         bar = Progress(transient=True)
@@ -755,37 +765,46 @@ def run(package: Package | str | Path, args: argparse.Namespace, *, out=None) ->
 
 
 def render(result: Result, out=None) -> None:
-    """A one-screen summary of a run (rich), to `out` (standard output)."""
+    """A one-screen summary of a run (with rich, or as plain lines without it), to `out` (standard output)."""
     out = out or sys.stdout
-    from rich.console import Console
-    from rich.table import Table
-
-    console = Console(file=out, highlight=False, width=None if out.isatty() else 100, no_color=not out.isatty())
     m = result.metrics
     pkg = result.package
-    console.print(f"[bold]simulated[/bold] {pkg.manifest['mission']}: {m['duration']:g} s, seed {m['seed']}, "
-                  f"{m['obstacles']} {m['obstacle_kind']} dynamic obstacle(s)")
-    table = Table("metric", "value", title="Run", title_justify="left")
+    title = (f"simulated {pkg.manifest['mission']}: {m['duration']:g} s, seed {m['seed']}, "
+             f"{m['obstacles']} {m['obstacle_kind']} dynamic obstacle(s)")
     rows = [("collisions (true radii)", m["collisions"]), ("static collisions", m["static_collisions"]),
             ("minimum clearance (m)", m["min_clearance"]),
             ("deadlocks sensed", m["deadlocks"]), ("deadlocks resolved", m["deadlocks_resolved"]),
             ("answered by the strategy", m["deadlocks_answered"]),
             ("assumption violations", m["assumption_violations"]), ("goals reached", m["goals_reached"]),
             ("steps", m["steps"]), ("planner median (ms)", m["planner_ms_median"])]
-    for k, v in rows:
-        table.add_row(k, "-" if v is None else str(v))
-    console.print(table)
+    if _have("rich"):
+        from rich.console import Console
+        from rich.markup import escape
+        from rich.table import Table
+
+        console = Console(file=out, highlight=False, width=None if out.isatty() else 100, no_color=not out.isatty())
+        console.print("[bold]simulated[/bold]" + escape(title[len("simulated"):]))
+        table = Table("metric", "value", title="Run", title_justify="left")
+        for k, v in rows:
+            table.add_row(k, "-" if v is None else str(v))
+        console.print(table)
+        show = lambda text: console.print(escape(text))  # noqa: E731
+    else:
+        print(title, file=out)
+        width = max(len(k) for k, _v in rows)
+        for k, v in rows:
+            print(f"  {k:<{width}}  {'-' if v is None else v}", file=out)
+        show = lambda text: print(text, file=out)  # noqa: E731
     for e in result.events[:5]:
         when = (f"resolved {e['resolution_seconds']:g} s after onset" if e["resolved"] else "not resolved")
-        console.print(f"  deadlock at t = {e['time']:.1f} s: {', '.join(e['robots'])} in {', '.join(e['regions'])} "
-                      f"toward {', '.join(e['targets'])}, " + ("answered" if e["answered"] else "unanswered")
-                      + f", {when}")
+        show(f"  deadlock at t = {e['time']:.1f} s: {', '.join(e['robots'])} in {', '.join(e['regions'])} "
+             f"toward {', '.join(e['targets'])}, " + ("answered" if e["answered"] else "unanswered") + f", {when}")
     for v in result.violations[:5]:
-        console.print(f"  assumption broken at t = {v['time']:.1f} s: {v['text']} ({v['where']})"
-                      + ("" if v["answered"] else " — no answer, the controller held its state"))
+        show(f"  assumption broken at t = {v['time']:.1f} s: {v['text']} ({v['where']})"
+             + ("" if v["answered"] else " — no answer, the controller held its state"))
     for key, what in (("plot", "trajectories"), ("animation", "animation")):
         if key in m:
-            console.print(f"{what}: {m[key]}")
+            show(f"{what}: {m[key]}")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -58,7 +58,7 @@ ADJUSTABLE = {
 @lru_cache(maxsize=1)
 def models() -> dict[str, RobotModel]:
     """All standard robot models, by name."""
-    text = resources.files("rmc.stdlib").joinpath("models.json").read_text(encoding="utf-8")
+    text = resources.files(__name__).joinpath("models.json").read_text(encoding="utf-8")
     known = {f.name for f in fields(RobotModel)}
     out = {}
     for name, data in sorted(json.loads(text).items()):
