@@ -45,6 +45,7 @@ from .integrity import DataError
 from .models import State
 from .monitor import Assumption, Monitor, assumptions_from_json
 from .planner import BRAKING, LocalPlanner, Settings
+from .tracking import Tracker
 from .waypoints import Waypoints
 from .workspace import Workspace
 
@@ -258,6 +259,7 @@ def _vector(what: str, v: object, dimension: int, map_name: str) -> None:
 def _choices(name: object, known: Sequence[str], kind: str) -> str:
     """`(did you mean 'x' or 'y'? <kind>: a, b)` for an unknown name (up to three close matches)."""
     close = difflib.get_close_matches(name, known, n=3) if isinstance(name, str) else []
+    close.sort(key=lambda k: (-difflib.SequenceMatcher(None, name, k).ratio(), known.index(k)))   # ties: as known
     hint = f"did you mean {' or '.join(map(repr, close))}? " if close else ""
     return f" ({hint}{kind}: {', '.join(known)})" if known else f" (there are no {kind})"
 
@@ -451,6 +453,13 @@ class Controller:
         return "\n".join(lines)
 
     # ---------------------------------------------------------------------------- helpers
+
+    def tracker(self, robot: str, **options: Any) -> Tracker:
+        """The low-level controller that turns this robot's reference velocities into its drive's
+        commands (`tracking.Tracker`; `options`: its `timeout`)."""
+        if robot not in self._names:
+            raise ControllerError(f"unknown robot {_plain(robot)}" + _choices(robot, self.robots, "robots of this mission"))
+        return Tracker(self.package.robot(robot).model, **options)
 
     def start_position(self, robot: str) -> np.ndarray:
         """Where a robot waits in its start region (its anchor), for simulations."""

@@ -54,6 +54,8 @@ class Drive:
 class Tracker:
     """The low-level controller of `model` (its `models.CONTROLLERS` entry, limits and turn rate)."""
 
+    period = md.DT      # s between two `drive` calls: the controller's sampling period in the model
+
     def __init__(self, model: RobotModel, *, timeout: float = TIMEOUT):
         if not timeout > 0:
             raise ValueError(f"timeout = {timeout!r} is not a positive number of seconds")
@@ -91,7 +93,7 @@ class Tracker:
         d, dt = self.dynamics, md.DT
         if d.controller == "lqr_unicycle":
             return self._unicycle(z, p, v, t, stale)
-        if stale:
+        if stale and d.controller == "lqr_double_integrator":
             a = _brake(v, d.max_acceleration, dt)
         elif d.controller == "lqr_double_integrator":
             kp, kv = md._di_gains(**md.CONTROLLERS["lqr_double_integrator"])
@@ -105,9 +107,15 @@ class Tracker:
             a = np.empty(3)
             for k in range(3):
                 axis = "h" if k < 2 else "v"
-                K = md._quad_gains(axis)[0]
                 limit = d.max_acceleration / math.sqrt(2) if axis == "h" else d.max_acceleration
-                a[k] = min(limit, max(-limit, -float(K @ np.array([e[k], de[k], a0[k]]))))
+                if stale:
+                    # toward rest through the attitude lag τ (ȧ = (c − a)/τ): c = −v/τ − a places both
+                    # poles at −2/τ, critically damped (a plain deceleration would overshoot)
+                    lag = md.CONTROLLERS["quadrotor_position"]["tau_h" if axis == "h" else "tau_v"]
+                    command = -float(v[k]) / lag - float(a0[k])
+                else:
+                    command = -float(md._quad_gains(axis)[0] @ np.array([e[k], de[k], a0[k]]))
+                a[k] = min(limit, max(-limit, command))
         return Drive(v + a * dt, a, stale=stale)
 
     def _unicycle(self, z: State, p: np.ndarray, v: np.ndarray, t: float, stale: bool) -> Drive:
