@@ -165,8 +165,9 @@ def read_manifest(data: Path) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class RobotObservation:
-    """What the controller needs to know of one robot: its state (see `models.State`), its sensors
-    and the completion of its actions, by name."""
+    """What the controller needs to know of one robot: its state (see `models.State`; the map's frame,
+    m, m/s, rad counter-clockwise from its x axis), its sensors and the completion of its actions, by
+    name (docs/controller.md, "Running on a robot")."""
 
     position: tuple[float, ...]
     velocity: tuple[float, ...]
@@ -184,7 +185,8 @@ class RobotObservation:
 class Obstacle(Agent):
     """A dynamic obstacle in view (docs/controller.md, "Running on a robot"): its centre `position` (m)
     and `velocity` (m/s) in the map's frame, the `radius` (m) of the circle, or in 3D of the cylinder
-    of full `height`, that holds its body, and `epsilon` (m), the margin its sensing may be off by.
+    of full `height`, that holds its body (grown by what its sensing may be off by), and `epsilon`
+    (m), a further margin kept around it (for an obstacle that runs this planner, its tracking bound).
     Not `cooperative` unless it runs this planner too: the robots then take the whole avoidance on
     themselves and keep the room they need to stop."""
 
@@ -435,7 +437,7 @@ class Controller:
         out = self.outputs()
         for r in pkg.robots:
             if self.state is None:
-                where = f"starts in {r.start or names[0]}"
+                where = f"starts in {r.start}" if r.start else "starts in any region"
             else:
                 where = f"in {self.regions[r.name]}, sent to {out[r.target]}"
                 if r.name in self.outside:
