@@ -271,6 +271,20 @@ def test_empty_spec_is_realizable(robotics):
     assert r.stats["z_iterations"] >= 1 and r.bdd_nodes_peak > 0 and r.seconds > 0
 
 
+def test_reordering_paused_for_a_block_comes_back_as_it_was_even_after_an_error():
+    game = Game.build(encode_spec(spec()))
+    assert game.bdd.configure()["reordering"]
+    with pytest.raises(RuntimeError):
+        with game.reordering_paused():
+            assert not game.bdd.configure()["reordering"]
+            raise RuntimeError
+    assert game.bdd.configure()["reordering"]
+    game.bdd.configure(reordering=False)
+    with game.reordering_paused():
+        pass
+    assert not game.bdd.configure()["reordering"]
+
+
 def test_no_variables_at_all():
     r = synthesize(Spec("empty", ()), strategy=True)
     assert r.realizable and len(r.strategy) == 1 and r.strategy.nodes[0].successors == (0,)

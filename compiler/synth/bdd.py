@@ -18,6 +18,7 @@ mentions it. CUDD reorders variables dynamically (group sifting, with a low grow
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from .cudd import cudd as _cudd
@@ -175,6 +176,16 @@ class Game:
 
     def peak_nodes(self) -> int:
         return int(self.bdd.statistics()["peak_live_nodes"])
+
+    @contextmanager
+    def reordering_paused(self):
+        """CUDD's automatic reordering off for the block (and back as it was after it), for BDDs that
+        are thrown away soon after: a reordering then fits the order to them, not to the game."""
+        was = self.bdd.configure(reordering=False)["reordering"]
+        try:
+            yield
+        finally:
+            self.bdd.configure(reordering=was)
 
 
 def _cluster(bdd: _cudd.BDD, parts: list[Function], limit: int) -> list[Function]:

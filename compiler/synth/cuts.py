@@ -85,8 +85,18 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
     not need there is no cut; along those moves the ranking still makes progress, so a deadlock is
     raised exactly where the environment cannot win without one."""
     assert solution.complete and not solution.realizable, "a complete solution of an unrealizable game"
-    bdd = game.bdd
     W, levels = env_solve(game, ~solution.Z)
+    # the moves live for one iteration: a reordering while they are built fits the order to them
+    # (three robots on the 4×4 grid: 265 → 74 s in the third iteration; the ring of 8 and garbage
+    # collection no slower, docs/deadlock.md)
+    with game.reordering_paused():
+        return EnvironmentMoves(W, _reached_moves(game, W, levels, deadlock_inputs, robotics_init))
+
+
+def _reached_moves(game: Game, W: Function, levels, deadlock_inputs: tuple[str, ...],
+                   robotics_init: bool) -> list[list[Function]]:
+    """`EnvironmentMoves.moves` of the environment's winning region W and its levels."""
+    bdd = game.bdd
     n_j, n_i = len(game.sys_goals), len(game.env_goals)
     rho_e = game.env_trans_all()
     rho_s = game.sys_trans_all()
@@ -172,7 +182,7 @@ def environment_moves(game: Game, solution: Solution, deadlock_inputs: tuple[str
                         for jj in range(n_j):
                             following[jj][nxt] |= rest & first_goal[L][jj]
         frontier = [[following[j][i] & ~reached[j][i] for i in range(n_i)] for j in range(n_j)]
-    return EnvironmentMoves(W, moves)
+    return moves
 
 
 def _by_next_goal(bdd, edges: Function, goals: list[Function], i: int):
