@@ -7,6 +7,10 @@ robot is in some regions), red = not allowed).
 >>> a = Assumption(NEVER, "nao1.blocked", (MotionState("nao1", "hall", "living_room"),), ("nao1",))
 >>> sentence(a)
 'Deadlock should not occur when nao1 is in the hall moving toward the living room.'
+>>> pair = Assumption(NEVER, "nao1.nao2.blocked", (MotionState("nao1", "hall", None),
+...                   MotionState("nao2", "kitchen", None)), ("nao1", "nao2"))
+>>> sentence(pair)
+'nao1 and nao2 should not block each other when nao1 is in the hall and nao2 is in the kitchen.'
 """
 
 from __future__ import annotations
@@ -27,6 +31,8 @@ def place(name: str) -> str:
 
 
 def _motion(s: MotionState) -> str:
+    if s.target is None:
+        return f"{s.robot} is in {place(s.region)}"
     if s.target == s.region:
         return f"{s.robot} is waiting in {place(s.region)}"
     return f"{s.robot} is in {place(s.region)} moving toward {place(s.target)}"
@@ -66,8 +72,11 @@ def sentence(a: Assumption) -> str:
             text += f", once {_memory(s)}"
         return text + _context(a) + "."
     first, second = a.concerns
-    text = f"{first} and {second} should not block each other{again} when " + " and ".join(
-        _motion(s) for s in a.robots)
+    if len(a.robots) == 2 and a.robots[0].region == a.robots[1].region and a.robots[0].target is None:
+        where = f"{first} and {second} are both in {place(a.robots[0].region)}"
+    else:
+        where = " and ".join(_motion(s) for s in a.robots)
+    text = f"{first} and {second} should not block each other{again} when {where}"
     memories = [_memory(s) for s in a.robots if s.remembers]
     if memories:
         text += ", once " + " and ".join(memories)
@@ -98,9 +107,11 @@ def transition_colours(revision: Revision, spec: Spec) -> dict[tuple[str, str, s
     for a in revision.assumptions:
         for s in a.robots:
             colour = RED if a.kind == NEVER and not a.context else YELLOW
-            key = (s.robot, s.region, s.target)
-            if rank[colour] > rank[colours[key]]:
-                colours[key] = colour
+            # an assumption on two robots' regions holds whatever they head for
+            for beta in m.slots(s.region) if s.target is None else (s.target,):
+                key = (s.robot, s.region, beta)
+                if rank[colour] > rank[colours[key]]:
+                    colours[key] = colour
     return colours
 
 
@@ -115,8 +126,8 @@ def forbidden_fields(revision: Revision) -> dict:
 
 def revision_summary(revision: Revision, spec: Spec) -> dict:
     """The JSON form of a revision: `realizable`, `realizable_before_revision`, `iterations`,
-    `revisions` (each with `text`, `robot`, `region`, `target`, `kind`, `input`, `robots`, `protects`,
-    `ltl`), and the problem when there is one."""
+    `revisions` (each with `text`, `robot`, `region`, `target` (null for two robots' regions), `kind`,
+    `input`, `robots`, `protects`, `ltl`), and the problem when there is one."""
     from .printers.ltl import format_expr
 
     revisions = []

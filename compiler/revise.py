@@ -15,7 +15,9 @@ the robots that remember a deadlock in p (some memory y^t_k set). A candidate wh
 nothing is of kind `never` (the environment must not block that transition at all); otherwise it is
 of kind `again` (it must not block the robot once more after it was already blocked in α and turned
 away, which could leave it no exit), and it names only the robots that remember: what makes a second
-deadlock harmful is the remembering robot's lack of exits, not where the other robot is. Memories are
+deadlock harmful is the remembering robot's lack of exits, not where the other robot is. A candidate
+that names both robots of a pairwise input names their regions only, not their targets (`synth.cuts`):
+"r1 and r2 should not block each other when r1 is in α and r2 is in γ". Memories are
 generalized to "some memory is set" so that every candidate is one of two per transition and reads as
 one sentence. `again` candidates are preferred: they are tried first, and `never` ones only when no
 `again` candidate is new. A batch of candidates is kept when it keeps the environment able to move
@@ -64,7 +66,7 @@ class MotionState:
 
     robot: str
     region: str
-    target: str
+    target: str | None        # None: whatever it heads for (two robots of a pairwise input, `synth.cuts`)
     remembers: bool = False   # some deadlock memory of the robot is set (it was blocked here before)
     # the spec carries memories into the region a robot backs off into (`detour`): remembering may
     # also mean it backed off into this region (for the sentence only)
@@ -90,7 +92,8 @@ class Assumption:
         parts: list[Expr] = []
         for s in self.robots:
             r = spec.motion.robot(s.robot)
-            parts += [Eq(r.region, s.region), Eq(r.target, s.target), Next(Eq(r.region, s.region))]
+            heading = [] if s.target is None else [Eq(r.target, s.target)]
+            parts += [Eq(r.region, s.region), *heading, Next(Eq(r.region, s.region))]
             if s.remembers:
                 parts.append(disj(Var(y) for y in r.memory))
         for name, regions in self.context:
@@ -176,7 +179,8 @@ def symbolic_candidates(spec: Spec, cuts, iteration: int = 0) -> list[Assumption
     names = {v.name for v in spec.variables}
     for cut in cuts:
         states = tuple(MotionState(name, _decode_bits(spec, m.robot(name).region, region),
-                                   _decode_bits(spec, m.robot(name).target, target), remembers,
+                                   None if target is None else _decode_bits(spec, m.robot(name).target, target),
+                                   remembers,
                                    remembers and back_name(name) in names)
                        for name, region, target, remembers in cut.robots)
         kind = AGAIN if any(s.remembers for s in states) else NEVER

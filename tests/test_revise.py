@@ -13,7 +13,7 @@ import pytest
 from rmc.compiler.cli import main
 from rmc.compiler.consistency import implies, keeps_environment_moving
 from rmc.compiler.driver import compile_spec
-from rmc.compiler.explain import GREEN, RED, YELLOW, sentence, transition_colours
+from rmc.compiler.explain import GREEN, RED, YELLOW, place, sentence, transition_colours
 from rmc.compiler.ir import And, Eq, Formula, Implies, Next, Not, Var, conj, disj
 from rmc.compiler.passes.add_deadlock_memory import stay
 from rmc.compiler.revise import AGAIN, NEVER, revise, without_deadlock
@@ -423,6 +423,51 @@ def test_symbolic_cuts_of_the_corridor_are_the_robots_own_deadlocks():
     assert all(a.blocked == "bot.blocked" and a.robots[0].robot == "bot" for a in candidates)
     m = spec.motion
     assert all(s.target in m.slots(s.region) for a in candidates for s in a.robots)
+
+
+def test_pairwise_candidates_that_name_both_robots_name_their_regions_only(monkeypatch):
+    from rmc.compiler import revise as revision
+
+    seen = []
+    mine = revision._Game.candidates
+
+    def recorded(self, *args):
+        found, size = mine(self, *args)
+        seen.extend(found)
+        return found, size
+
+    monkeypatch.setattr(revision._Game, "candidates", recorded)
+    spec = compile_spec(EXAMPLES / "ring5" / "ring5.rml").spec
+    assert revise(spec).realizable
+    m = spec.motion
+    both = [a for a in seen if len(a.robots) == 2]
+    assert both
+    for a in both:
+        first, second = a.robots
+        assert first.target is None and second.target is None
+        assert second.region in m.adj(first.region) or second.region == first.region
+        assert "target" not in str(a.expr(spec))
+    assert all(s.target in m.slots(s.region) for a in seen if a not in both for s in a.robots)
+    same = next(a for a in both if a.robots[0].region == a.robots[1].region)
+    assert sentence(same).endswith(f"when rob1 and rob2 are both in {place(same.robots[0].region)}.")
+
+
+def test_an_assumption_on_two_robots_regions_colours_every_transition_out_of_them():
+    from types import SimpleNamespace
+
+    from rmc.compiler.revise import Assumption, MotionState
+
+    spec = compile_spec(EXAMPLES / "ring5" / "ring5.rml").spec
+    m = spec.motion
+    alpha = m.regions[0]
+    gamma = m.adj(alpha)[-1]
+    a = Assumption(NEVER, "rob1.rob2.blocked", (MotionState("rob1", alpha, None), MotionState("rob2", gamma, None)),
+                   ("rob1", "rob2"))
+    colours = transition_colours(SimpleNamespace(assumptions=(a,)), spec)
+    red = {k for k, c in colours.items() if c == RED}
+    assert red == {("rob1", alpha, beta) for beta in m.slots(alpha)} | {("rob2", gamma, beta) for beta in m.slots(gamma)}
+    assert sentence(a) == (f"rob1 and rob2 should not block each other when rob1 is in {alpha} "
+                           f"and rob2 is in {gamma}.")
 
 
 def test_an_interrupt_stops_the_revision_with_what_was_mined(monkeypatch, capsys):

@@ -21,6 +21,11 @@ transition is such a move that raises a deadlock input x (¬x ∧ x') while the 
 their regions. The cuts are projected (∃) onto the motion state of those robots — region, target,
 and whether some deadlock memory is set — and read off the cubes of the projection. The cost follows
 the size of the BDDs, not the number of states of a counterstrategy.
+
+A cut that names both robots of a pairwise input is projected onto their two regions alone: the
+environment may raise the input wherever the two are in the same or adjacent regions, whatever they
+head for, so over both targets the cubes multiply (three robots on the 4×4 grid: 592 of one
+iteration's candidates for 80 region pairs) without a sentence the user would tell apart.
 """
 
 from __future__ import annotations
@@ -54,10 +59,11 @@ class Watch:
 @dataclass(frozen=True)
 class Cut:
     """The motion state of a set of cut transitions: per named robot, its region and target bits
-    (bit 0 first) and whether it remembers a deadlock; `goals`: the system goals kept unmet there."""
+    (bit 0 first; the target None when two robots are named) and whether it remembers a deadlock;
+    `goals`: the system goals kept unmet there."""
 
     input: str
-    robots: tuple[tuple[str, tuple[bool, ...], tuple[bool, ...], bool], ...]
+    robots: tuple[tuple[str, tuple[bool, ...], tuple[bool, ...] | None, bool], ...]
     goals: tuple[int, ...]
 
 
@@ -206,8 +212,8 @@ def _by_next_goal(bdd, edges: Function, goals: list[Function], i: int):
 def cuts(game: Game, env: EnvironmentMoves, watches: tuple[Watch, ...]) -> list[Cut]:
     """The cut transitions of each watched deadlock input, projected onto the motion state of its
     robots: for each assignment of "remembers" to the robots, the robots named are those that
-    remember (all of them when none does), as in `revise.cut_candidates`; `goals` are the memories'
-    system goals j of the cuts with that motion state."""
+    remember (all of them when none does), two of them by their regions alone (module docstring);
+    `goals` are the memories' system goals j of the cuts with that motion state."""
     bdd = game.bdd
     cur = {b: names[0] for b, names in game.names.items()}
     nxt = {b: names[1] for b, names in game.names.items()}
@@ -245,7 +251,9 @@ def cuts(game: Game, env: EnvironmentMoves, watches: tuple[Watch, ...]) -> list[
             if part == bdd.false:
                 continue
             named = [k for k in range(n) if chosen[k]] or list(range(n))
-            keep = [cur[b] for k in named for b in w.robots[k].region + w.robots[k].target]
+            with_target = len(named) == 1
+            keep = [cur[b] for k in named
+                    for b in w.robots[k].region + (w.robots[k].target if with_target else ())]
             projected = bdd.quantify(part, set(bdd.support(part)) - set(keep))
             for model in sorted(_cubes(bdd, projected, keep)):
                 cube = bdd.cube(dict(zip(keep, model)))
@@ -254,8 +262,11 @@ def cuts(game: Game, env: EnvironmentMoves, watches: tuple[Watch, ...]) -> list[
                 for k in named:
                     r = w.robots[k]
                     region = model[at:at + len(r.region)]
-                    target = model[at + len(r.region):at + len(r.region) + len(r.target)]
-                    at += len(r.region) + len(r.target)
+                    at += len(r.region)
+                    target = None
+                    if with_target:
+                        target = model[at:at + len(r.target)]
+                        at += len(r.target)
                     robots.append((r.name, region, target, chosen[k]))
                 out.append(Cut(w.input, tuple(robots), goals))
     return out
