@@ -304,7 +304,8 @@ class _Game:
         return self.game.peak_nodes()
 
 
-def _prune(game: _Game, kept: list[Assumption], solution) -> tuple[list[Assumption], list[Assumption], object]:
+def _prune(game: _Game, kept: list[Assumption], solution, say: Progress = lambda _m: None,
+           ) -> tuple[list[Assumption], list[Assumption], object]:
     """The assumptions left after dropping every one the others make unnecessary, those dropped, and
     the complete solution with the ones left.
 
@@ -315,10 +316,12 @@ def _prune(game: _Game, kept: list[Assumption], solution) -> tuple[list[Assumpti
     are tried in turn: one realizable trial then drops many. An assumption kept stays needed as more
     are dropped (fewer assumptions never help the system), so every one left is needed given the
     others. Each trial is warmed by the last realizable solution (`solution`, complete): a trial only
-    removes assumptions from its set, so its winning region and νX iterates lie within that one's."""
+    removes assumptions from its set, so its winning region and νX iterates lie within that one's.
+    `say` hears of every trial."""
     order = [a for a in reversed(kept) if a.kind == NEVER] + [a for a in reversed(kept) if a.kind == AGAIN]
     current = list(kept)
     dropped: list[Assumption] = []
+    trials = 0
 
     def sweep() -> None:
         nonlocal current
@@ -329,12 +332,15 @@ def _prune(game: _Game, kept: list[Assumption], solution) -> tuple[list[Assumpti
             dropped.extend(unused)
 
     def drop(group: list[Assumption]) -> None:
-        nonlocal current, solution
+        nonlocal current, solution, trials
         group = [a for a in group if a in current]
         if not group:
             return
         gone = set(group)
         trial = [b for b in current if b not in gone]
+        trials += 1
+        say(f"pruning: trial {trials}, without {len(group)} of {len(current)} assumption(s) "
+            f"({len(dropped)} dropped so far)")
         attempt = game.solve(trial, complete=False, warm=solution)
         if attempt.realizable:
             current, solution = trial, attempt
@@ -365,7 +371,8 @@ def _weaker(a: Assumption, spec: Spec):
                                                   for k, s in enumerate(robots)))
 
 
-def _weaken(game: _Game, kept: list[Assumption], solution) -> tuple[list[Assumption], object, int]:
+def _weaken(game: _Game, kept: list[Assumption], solution, say: Progress = lambda _m: None,
+            ) -> tuple[list[Assumption], object, int]:
     """Each kept `never` assumption replaced by a weaker one while the spec stays realizable: first its
     `again` form where one suffices (`_weaker`), then conditioned on where each robot it does not
     name is, with as few of that robot's regions as a deletion search keeps (a region dropped costs no
@@ -375,7 +382,7 @@ def _weaken(game: _Game, kept: list[Assumption], solution) -> tuple[list[Assumpt
     A weaker assumption lets the environment do more, so, as for pruning, each trial is warmed by the
     last realizable solution. Every kept assumption stays needed: dropping one was unrealizable with
     the stronger set, so it is with the weaker one; and the weakened one is needed, since dropping it
-    leaves the set that was already unrealizable."""
+    leaves the set that was already unrealizable. `say` hears of every assumption taken up."""
     spec = game.spec
     current = list(kept)
     weakened = 0
@@ -394,7 +401,9 @@ def _weaken(game: _Game, kept: list[Assumption], solution) -> tuple[list[Assumpt
         current = trial
         return True
 
-    for a in [b for b in reversed(kept) if b.kind == NEVER]:
+    nevers = [b for b in reversed(kept) if b.kind == NEVER]
+    for number, a in enumerate(nevers, 1):
+        say(f"weakening: assumption {number} of {len(nevers)} ({weakened} weakened so far)")
         best = a
         for w in _weaker(a, spec):
             if attempt(best, w):
@@ -640,11 +649,11 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
 
         pruned: list[Assumption] = []
         if solution.realizable and prune and kept:
-            kept, pruned, solution = _prune(game, kept, solution)
+            kept, pruned, solution = _prune(game, kept, solution, say)
             if pruned:
                 say(f"pruned {len(pruned)} assumption(s) the others make unnecessary")
         if solution.realizable and weaken and kept:
-            kept, solution, weakened = _weaken(game, kept, solution)
+            kept, solution, weakened = _weaken(game, kept, solution, say)
             if weakened:
                 say(f"weakened {weakened} assumption(s)")
         measure = forbidden(game, kept) if solution.realizable else None

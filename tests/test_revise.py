@@ -55,6 +55,19 @@ def test_corridor_needs_revision_and_names_the_corridor():
     assert strategy_is_checked(r.spec) > 0
 
 
+def test_progress_tells_of_every_pruning_trial_and_every_assumption_weakened():
+    import re
+
+    heard: list[str] = []
+    r = revise(compile_spec(EXAMPLES / "ring5" / "ring5.rml").spec, progress=heard.append)
+    trials = [int(m.group(1)) for m in map(re.compile(r"pruning: trial (\d+), without \d+ of \d+").match, heard) if m]
+    assert trials == list(range(1, len(trials) + 1)) and trials
+    weakening = [line for line in heard if line.startswith("weakening: assumption ")]
+    assert 0 < len(weakening) <= len(r.assumptions)      # the `never` ones before weakening, each once
+    assert weakening[-1].startswith(f"weakening: assumption {len(weakening)} of {len(weakening)} ")
+    assert heard.index(next(line for line in heard if line.startswith("pruning"))) < heard.index(weakening[0])
+
+
 def test_corridor_assumptions_are_all_needed():
     compiled, r = revised(str(CORRIDOR / "corridor.rml"))
     for a in r.assumptions:
