@@ -30,6 +30,7 @@ import dataclasses
 import difflib
 import math
 import numbers
+import time as _time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -53,6 +54,11 @@ FORMAT = "rmc-controller"
 VERSION = 2
 STUTTER_PERIOD = 0.2     # s between discrete steps while the inputs do not change
 HYSTERESIS = 0.05        # m a robot's centre must be inside a new region before it counts as there
+# the phases of a step that `Controller.timing` sums (seconds): checking the observation and sensing
+# regions and deadlock; the strategy's step and the monitor; each robot's route point (`waypoints`);
+# its static pieces and the regions to keep off (`navigable`); and its planner step (`planner`, of
+# which `motion`, `iris`, `agents` and `qp` are the planner's own stages, `Command.timing`)
+PHASES = ("sensing", "strategy", "route", "pieces", "planner", "motion", "iris", "agents", "qp")
 
 
 class ControllerError(Exception):
@@ -425,6 +431,7 @@ class Controller:
         self.late_steps = 0                          # observations that came late (`Commands.late`)
         self._names = {r.name: (tuple(s for s, _v in r.sensors), tuple(x for x, _on, _d in r.actions))
                        for r in pkg.robots}
+        self.timing = dict.fromkeys(PHASES, 0.0)     # seconds spent in each phase of `step`, summed
 
     def __repr__(self) -> str:
         """The mission, its map and regions, each robot's model, region, target and active actions, and
@@ -615,6 +622,7 @@ class Controller:
     def step(self, obs: Observation) -> Commands:
         """Take one observation (checked first by `validate`: nothing of a rejected one is used) and
         answer every robot's command."""
+        t0 = _time.perf_counter()
         obs = self._checked(obs)
         late = self.time is not None and obs.time - self.time > 1.5 * self.settings.dt
         self.late_steps += late
@@ -637,6 +645,7 @@ class Controller:
             for r in self.robots:
                 self.sensor.reset(r)
             self.regions = regions
+            self.timing["sensing"] += _time.perf_counter() - t0
             return Commands(obs.time, self._plan(obs, regions), self.state, False, None, excursions, late)
         if self.state is not None:
             speeds = {r: float(np.linalg.norm(obs.robots[r].velocity)) for r in self.robots}
@@ -648,6 +657,8 @@ class Controller:
                     detection = None     # the held input is still up: the same deadlock, being answered
                 else:
                     self._held = None    # one deadlock input at a time: a new one replaces the held one
+        t1 = _time.perf_counter()
+        self.timing["sensing"] += t1 - t0
         inputs = self._inputs(obs, regions, detection)
         stepped = False
         violations: tuple[Violation, ...] = ()
@@ -693,6 +704,7 @@ class Controller:
             self._last_step = obs.time
             self.inputs = inputs
         self.regions = regions
+        self.timing["strategy"] += _time.perf_counter() - t1
         return Commands(obs.time, self._plan(obs, regions), self.state, stepped, event, violations, late)
 
     def _event(self, time: float, d: Detection, regions, out, *, answered: bool) -> DeadlockEvent:
@@ -739,13 +751,22 @@ class Controller:
                 commands[r.name] = RobotCommand(np.zeros(p.size), region, target, p, actions, BRAKING,
                                                 f"stopped: outside every region of map `{self.workspace.name}`")
                 continue
+            t0 = _time.perf_counter()
             aim = self.waypoints.aim(region, target, p)
+            t1 = _time.perf_counter()
             static = self.static_pieces(planner, p, region, target)
             neighbours = [agents[n] for n in self.robots if n != r.name] + cooperative
             room = _stopping_distance(planner, o.velocity)
             obstacles = [replace(x, radius=x.radius + room) for x in others]
-            cmd = planner.step(o.state, aim, neighbours, obstacles, static=static,
-                               away=self._away(planner, p, region, target))
+            away = self._away(planner, p, region, target)
+            t2 = _time.perf_counter()
+            cmd = planner.step(o.state, aim, neighbours, obstacles, static=static, away=away)
+            timing = self.timing
+            timing["planner"] += _time.perf_counter() - t2
+            timing["route"] += t1 - t0
+            timing["pieces"] += t2 - t1
+            for stage in ("motion", "iris", "agents", "qp"):
+                timing[stage] += cmd.timing.get(stage + "_ms", 0.0) * 1e-3
             commands[r.name] = RobotCommand(cmd.velocity, region, target, aim, actions, cmd.status, cmd.reason,
                                             cmd.timing.get("total_ms", 0.0), cmd.heading)
         return commands

@@ -38,6 +38,7 @@ import math
 import os
 import shutil
 import sys
+import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -56,6 +57,11 @@ GIVE_UP = 10.0   # s: ... and after waiting this long for one, it turns to anoth
 MAX_OBSTACLES = 100      # beyond it a small map holds more obstacles than room, and steps take seconds
 MAX_DURATION = 86_400.0  # s: one simulated day (about 860,000 steps)
 FIGURES = {"plot": (".png", ".svg"), "animate": (".gif", ".mp4")}
+# the simulator's phases of a step (wall seconds in `Result.phases`, beside the controller's): the
+# controller's step, the collision and clearance checks, the robots' dynamics, the obstacles' moves
+# (a cooperative obstacle plans like a robot), and the whole loop (the rest is bookkeeping:
+# observations, sensors, actions, logs)
+PHASES = ("controller", "metrics", "dynamics", "obstacles", "loop")
 
 
 @dataclass(frozen=True)
@@ -87,6 +93,9 @@ class Result:
     violations: list[dict[str, Any]]
     contacts: list[dict[str, Any]]           # each collision: when, which two agents, how deep
     package: Package = field(repr=False)
+    # wall seconds by phase of the loop (`PHASES`; the controller's own by `controller.PHASES`):
+    # measurements, never part of the metrics
+    phases: dict[str, float] = field(default_factory=dict, repr=False)
 
 
 # ------------------------------------------------------------------------------ obstacles
@@ -356,6 +365,9 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
     braking = 0
     travelled = 0.0
     t = 0.0
+    clock = time.perf_counter
+    spent = dict.fromkeys(PHASES, 0.0)
+    start = clock()
     for k in range(steps + 1):
         t = k * dt
         for key in sorted(sensor_switch):
@@ -368,7 +380,9 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
             {a: done[(n, a)] for a, _on, _d in pkg.robot(n).actions}) for n in names},
             tuple(o.agent(settings.sensing_margin) for o in obstacles),
             {s: sensors[("", s)] for s, _v in pkg.sensors})
+        t0 = clock()
         cmd = ctl.step(obs)
+        spent["controller"] += clock() - t0
         goal = int(ctl.automaton.goal[cmd.state])
         if last_goal is not None and goal != last_goal:
             goals += 1
@@ -381,6 +395,7 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
         for j, o in enumerate(obstacles):
             obs_traj[j].append(o.position.copy())
         # clearance and collisions at this instant (true shapes)
+        t0 = clock()
         positions = [(n, np.asarray(states[n].position, dtype=float), *agents_r[n], False) for n in names]
         positions += [(o.name, o.position, o.model.radius, o.model.half_height, True) for o in obstacles]
         for a, b in _watched_pairs(positions):
@@ -403,6 +418,7 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
                                      "position": [round(float(x), 3) for x in p]})
             else:
                 static_contact.discard(n)
+        spent["metrics"] += clock() - t0
         if k == steps:
             break
         # actions: done `action_time` after activation, undone when deactivated
@@ -415,6 +431,7 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
                 else:
                     active_since.pop(key, None)
                     done[key] = False
+        t0 = clock()
         for n in names:
             c = cmd[n]
             planner_ms.append(c.planner_ms)
@@ -422,11 +439,15 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
             before = np.asarray(states[n].position, dtype=float)
             states[n], _ = md.advance(models[n], states[n], c.velocity, dt, heading=c.heading)
             travelled += float(np.linalg.norm(np.asarray(states[n].position) - before))
+        t1 = clock()
+        spent["dynamics"] += t1 - t0
         robot_agents = [ctl._agent(n, obs.robots[n]) for n in names]
         for o in obstacles:
             o.step(t, dt, robot_agents)
+        spent["obstacles"] += clock() - t1
         if progress is not None:
             progress((k + 1) / steps)
+    spent["loop"] = clock() - start
     events = [asdict(e) for e in ctl.events]
     resolved = 0
     for e in events:
@@ -452,7 +473,8 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
     }
     return Result(metrics, np.array(times), {n: np.array(v) for n, v in traj.items()},
                   [np.array(v) for v in obs_traj], obstacles[0].model.radius if obstacles else 0.0, region_log,
-                  target_log, events, [asdict(v) for v in ctl.violations], contacts, pkg)
+                  target_log, events, [asdict(v) for v in ctl.violations], contacts, pkg,
+                  spent | {f"controller.{k}": v for k, v in ctl.timing.items()})
 
 
 def _watched_pairs(agents: list[tuple]) -> list[tuple[tuple, tuple]]:
