@@ -432,6 +432,7 @@ class Controller:
         self._names = {r.name: (tuple(s for s, _v in r.sensors), tuple(x for x, _on, _d in r.actions))
                        for r in pkg.robots}
         self.timing = dict.fromkeys(PHASES, 0.0)     # seconds spent in each phase of `step`, summed
+        self._distances: tuple[bytes | None, np.ndarray] = (None, np.zeros(0))   # the last point's, by region
 
     def __repr__(self) -> str:
         """The mission, its map and regions, each robot's model, region, target and active actions, and
@@ -806,11 +807,10 @@ class Controller:
 
     def _touched(self, p: np.ndarray, reach: float) -> set[str]:
         """Regions within `reach` of the robot's centre: never an obstacle while the robot overlaps them."""
-        out = set()
-        for reg in self.workspace.regions:
-            if geometry.boundary_distances(reg.shape, p)[0] > -reach:
-                out.add(reg.name)
-        return out
+        key = p.tobytes()
+        if self._distances[0] != key:       # static_pieces and _away ask for the same point in turn
+            self._distances = (key, self.workspace.index.distances(p))
+        return {name for name, d in zip(self.workspace.region_names, self._distances[1].tolist()) if d > -reach}
 
 
 def _reach(planner: LocalPlanner, p: np.ndarray) -> float:

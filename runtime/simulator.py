@@ -264,9 +264,7 @@ def _outside_free(ctl: Controller, points: np.ndarray) -> bool:
     """Whether some point lies in no region or inside a static obstacle (beyond the tolerance)."""
     ws = ctl.workspace
     tol = 1e-3
-    inside = np.zeros(len(points), dtype=bool)
-    for r in ws.regions:
-        inside |= geometry.contains_points(r.shape, points, tol)
+    inside = ws.index.contains(points, tol).any(axis=0)
     if not inside.all():
         return True
     for o in ws.obstacles:

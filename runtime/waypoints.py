@@ -44,6 +44,7 @@ MAX_POINTS = 60_000   # grid points at most (the spacing grows to keep to it)
 OUTLINE_SIDES = 12    # sides of the polygon around a robot's dilated disc checked for a fit
 LOOKAHEAD = 0.8       # m along the route to the point the robot steers to, at most
 SIGHT_SAMPLES = 6     # points checked on the straight line to it (it must stay in the route's regions)
+_SIGHT = np.linspace(0.0, 1.0, SIGHT_SAMPLES)[1:, None]
 ROOM = 0.5            # a roomy point has this many times the clearance of room beyond the fitting shape
 TIGHT = 3.0           # cost factor of a route's step to or from a point that is not roomy
 
@@ -254,7 +255,7 @@ class Waypoints:
         points = [route.goal if route.next[k] < 0 else self.points[route.nodes[k]] for k in ahead]
         # the farthest of them seen from p along a straight line through the route's regions only
         allowed = {region, target}
-        t = np.linspace(0.0, 1.0, SIGHT_SAMPLES)[1:, None]
+        t = _SIGHT
         Q = np.vstack([p * (1 - t) + q * t for q in points])
         located = self._locate(Q).reshape(len(points), -1)
         # (a goal where the robot does not fit, in a region too tight for any fitting point, is exempt)
@@ -268,12 +269,17 @@ class Waypoints:
     def _locate(self, Q: np.ndarray) -> np.ndarray:
         """The region index of each point (first in map order), −1 for none."""
         out = np.full(len(Q), -1)
-        tol = self.workspace.tolerance
+        index = self.workspace.index
+        tol = index.tolerance
+        boxes = index.in_boxes(Q, tol) if len(index.boxes) else None
         for k, r in enumerate(self.workspace.regions):
             free = out < 0
             if free.any():
-                hit = geometry.contains_points(r.shape, Q[free], tol)
-                out[np.flatnonzero(free)[hit]] = k
+                if index.is_box[k]:         # a box's test is exact per point: all of them at once
+                    out[free & boxes[index.slot[k]]] = k
+                else:
+                    hit = geometry.contains_points(r.shape, Q[free], tol)
+                    out[np.flatnonzero(free)[hit]] = k
         return out
 
     # ------------------------------------------------------------------------------ queries

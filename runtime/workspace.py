@@ -17,7 +17,10 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
+
+import numpy as np
 
 from . import geometry
 from .geometry import Shape
@@ -114,10 +117,12 @@ class Workspace:
     def locate(self, point: Any) -> str | None:
         """The first region (declaration order) whose closed shape holds `point` up to the tolerance;
         a point on a shared boundary belongs to the region declared first. None if in no region."""
-        for r in self.regions:
-            if geometry.contains_point(r.shape, point, self.tolerance):
-                return r.name
-        return None
+        return self.index.locate(point)
+
+    @cached_property
+    def index(self) -> RegionIndex:
+        """The regions as arrays, for checks made at every step (`RegionIndex`)."""
+        return RegionIndex(self)
 
     # ---------------------------------------------------------------------------- JSON
 
@@ -171,6 +176,64 @@ class Workspace:
     @classmethod
     def loads(cls, text: str | bytes) -> Workspace:
         return cls.from_json(parse_json(text.encode() if isinstance(text, str) else text))
+
+
+class RegionIndex:
+    """A map's regions prepared for the executor's and the simulator's checks at every step: the
+    corners of the box regions stacked into arrays, so that a point is tested against all boxes at
+    once; other shapes go through `geometry` one by one. Every answer is, bit for bit, what
+    `geometry.contains_points` and `geometry.boundary_distances` give region by region."""
+
+    def __init__(self, ws: Workspace):
+        self.names = ws.region_names
+        self.shapes = tuple(r.shape for r in ws.regions)
+        self.tolerance = ws.tolerance
+        self.is_box = [isinstance(s, geometry.Box) for s in self.shapes]
+        self.boxes = np.flatnonzero(self.is_box)
+        self.slot = np.cumsum(self.is_box) - 1            # a box region's row in `lo` and `hi`
+        n = ws.dimension
+        self.lo = np.array([self.shapes[k].lo for k in self.boxes], dtype=float).reshape(-1, n)
+        self.hi = np.array([self.shapes[k].hi for k in self.boxes], dtype=float).reshape(-1, n)
+        self._grown = {self.tolerance: (self.lo - self.tolerance, self.hi + self.tolerance)}
+
+    def in_boxes(self, P: np.ndarray, tol: float) -> np.ndarray:
+        """(boxes, m): whether each point lies in each box region, within `tol`."""
+        if tol not in self._grown:
+            self._grown[tol] = (self.lo - tol, self.hi + tol)
+        lo, hi = self._grown[tol]
+        return np.all((P[None] >= lo[:, None]) & (P[None] <= hi[:, None]), axis=2)
+
+    def contains(self, points: Any, tol: float) -> np.ndarray:
+        """(regions, m): `geometry.contains_points` of every region for the rows of `points`."""
+        P = np.asarray(points, dtype=float).reshape(-1, self.lo.shape[1])
+        out = np.empty((len(self.shapes), len(P)), dtype=bool)
+        out[self.boxes] = self.in_boxes(P, tol)
+        for k, shape in enumerate(self.shapes):
+            if not self.is_box[k]:
+                out[k] = geometry.contains_points(shape, P, tol)
+        return out
+
+    def locate(self, point: Any) -> str | None:
+        """`Workspace.locate`: the first region holding the point within the map's tolerance."""
+        P = np.asarray(point, dtype=float)[None, :]
+        inside = self.in_boxes(P, self.tolerance)[:, 0]
+        for k, shape in enumerate(self.shapes):
+            if inside[self.slot[k]] if self.is_box[k] else geometry.contains_points(shape, P, self.tolerance)[0]:
+                return self.names[k]
+        return None
+
+    def distances(self, point: Any) -> np.ndarray:
+        """The signed distance of a point to every region's boundary (`geometry.boundary_distances`)."""
+        p = np.asarray(point, dtype=float).reshape(-1)
+        out = np.empty(len(self.shapes))
+        lo, hi = self.lo, self.hi
+        inside = np.minimum(p - lo, hi - p).min(axis=1)
+        outside = np.linalg.norm(np.maximum(np.maximum(lo - p, p - hi), 0.0), axis=1)
+        out[self.boxes] = np.where(inside >= 0, inside, -outside)
+        for k, shape in enumerate(self.shapes):
+            if not self.is_box[k]:
+                out[k] = geometry.boundary_distances(shape, p)[0]
+        return out
 
 
 def _point(value: Any, where: str, dim: int) -> list[float]:
