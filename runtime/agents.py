@@ -86,10 +86,23 @@ def _tangent_basis(N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e1, e2
 
 
+@lru_cache(maxsize=4)
+def _direction_sizes(n: int) -> tuple[np.ndarray, np.ndarray | None]:
+    """The horizontal norm and the vertical size (3D) of each direction of `_directions(n)`, which
+    `_margins` weighs by the agents' radii and half heights."""
+    D = _directions(n)
+    if n == 2:
+        return np.linalg.norm(D, axis=-1), None
+    return np.linalg.norm(D[..., :2], axis=-1), np.abs(D[..., 2])
+
+
 def _margins(Nd: np.ndarray, c: np.ndarray, w0: np.ndarray, R: np.ndarray, H: np.ndarray,
-             tau: float) -> np.ndarray:
-    """g(n) for directions Nd (a, m, n) and agents a; −inf where the cone condition fails."""
-    if Nd.shape[-1] == 2:
+             tau: float, sizes: tuple[np.ndarray, np.ndarray | None] | None = None) -> np.ndarray:
+    """g(n) for directions Nd (a, m, n) and agents a; −inf where the cone condition fails. `sizes`:
+    the directions' horizontal norms and vertical sizes when known (the same for every agent)."""
+    if sizes is not None:
+        sig = R[:, None] * sizes[0] if Nd.shape[-1] == 2 else R[:, None] * sizes[0] + H[:, None] * sizes[1]
+    elif Nd.shape[-1] == 2:
         sig = R[:, None] * np.linalg.norm(Nd, axis=-1)
     else:
         sig = R[:, None] * np.linalg.norm(Nd[..., :2], axis=-1) + H[:, None] * np.abs(Nd[..., 2])
@@ -103,7 +116,7 @@ def _best_directions(c: np.ndarray, w0: np.ndarray, R: np.ndarray, H: np.ndarray
     a, n = c.shape
     D = _directions(n)
     Nd = np.broadcast_to(D, (a,) + D.shape)
-    g = _margins(Nd, c, w0, R, H, tau)
+    g = _margins(Nd, c, w0, R, H, tau, _direction_sizes(n))
     j = np.argmax(g, axis=1)
     best = D[j]
     step = 2 * math.pi / 720 if n == 2 else math.sqrt(4 * math.pi / len(D))

@@ -222,6 +222,12 @@ class _Obstacles:
         return self.V[i, :self.counts[i]]
 
 
+def prepare(obstacles: Sequence[Any] | _Obstacles, n: int) -> _Obstacles:
+    """Obstacle vertex arrays in the form the plane step reads (an `_Obstacles` is taken as it is),
+    so that several polytopes among the same obstacles convert them once."""
+    return obstacles if isinstance(obstacles, _Obstacles) and obstacles.n == n else _Obstacles(obstacles, n)
+
+
 def _drop_outside(obs: _Obstacles, A: np.ndarray, b: np.ndarray, tol: float) -> np.ndarray:
     """Indices of obstacles not excluded by a single row of the bounds."""
     N = len(obs)
@@ -642,7 +648,7 @@ def free_polytope(obstacles: Sequence[Any], bounds: tuple[Any, Any], seed: Any, 
     pts = np.vstack([S.reshape(-1, n), R])
     if np.any(pts @ A0.T > b0 + tol):
         raise SeedInObstacle("the seed or a required point lies outside the bounds")
-    obs = _Obstacles(obstacles, n)
+    obs = prepare(obstacles, n)
     scale = max(obs.scale, float(np.max(np.abs(pts))), 1.0)
     tol_abs = tol * scale
     candidates = _drop_outside(obs, A0, b0, tol_abs)
@@ -763,14 +769,21 @@ SIDES = 16                # sides of the polygon circumscribing the robot's disc
 
 def cylinder_points(center: np.ndarray, radius: float, half_height: float, sides: int = SIDES) -> np.ndarray:
     """Vertices of the prism circumscribing the cylinder (the polygon circumscribing the disc in 2D)."""
+    return center + _prism(center.size, float(radius), float(half_height), sides)
+
+
+@lru_cache(maxsize=256)
+def _prism(n: int, radius: float, half_height: float, sides: int) -> np.ndarray:
+    """`cylinder_points` about the origin (read only: a few sizes recur at every step)."""
     k = np.arange(sides)
     R = radius / math.cos(math.pi / sides)
     ring = np.column_stack([R * np.cos(2 * math.pi * k / sides), R * np.sin(2 * math.pi * k / sides)])
-    if center.size == 2:
-        return center + ring
-    top = np.column_stack([ring, np.full(sides, half_height)])
-    bot = np.column_stack([ring, np.full(sides, -half_height)])
-    return center + np.vstack([top, bot])
+    if n == 3:
+        top = np.column_stack([ring, np.full(sides, half_height)])
+        bot = np.column_stack([ring, np.full(sides, -half_height)])
+        ring = np.vstack([top, bot])
+    ring.flags.writeable = False
+    return ring
 
 
 @dataclass(frozen=True, eq=False)
@@ -803,6 +816,7 @@ def directed_polytope(obstacles: Sequence[Any], bounds: tuple[Any, Any], p: Any,
     """
     p = np.asarray(p, dtype=float)
     u = np.asarray(u_pref, dtype=float)
+    obstacles = prepare(obstacles, p.size)          # once for every look-ahead point
     rp, hp = at_p if at_p is not None else (radius, half_height)
     last: SeedInObstacle | None = None
     for tried, s in enumerate(lookahead, 1):

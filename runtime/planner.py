@@ -157,10 +157,11 @@ class LocalPlanner:
         robot's centre is close to but is neither in nor sent to: it may move along it, and toward it
         only as fast as it can still stop short of it), dropped when they make Eq. (7) infeasible."""
         s = self.settings
-        static_obstacles = self.obstacles if static is None else list(static)
         m = self.model
         t0 = time.perf_counter()
         p = np.asarray(state.position, dtype=float)
+        # converted once for the look-ahead points and the retries below
+        static_obstacles = iris.prepare(self.obstacles if static is None else list(static), p.size)
         v = np.asarray(state.velocity, dtype=float)
         others = list(neighbours) + [Agent(o.position, o.velocity, o.radius, o.height, o.epsilon, False, o.name)
                                      for o in obstacles]
