@@ -25,6 +25,24 @@ def bench_script(name: str):
     return module
 
 
+def compile_on_example1_map(tmp_path_factory, name: str, mission: str) -> Path:
+    """The controller package of `mission` (RML text using example1's map), compiled as `name`.rml into
+    a temporary folder; its project folder."""
+    import contextlib
+    import io
+    import shutil
+
+    from rmc.compiler.cli import main
+
+    src = tmp_path_factory.mktemp("mission")
+    shutil.copy(EXAMPLES / "example1" / "example1.rmap", src / "example1.rmap")
+    (src / f"{name}.rml").write_text(mission, encoding="utf-8")
+    out = tmp_path_factory.mktemp("build")
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["compile", str(src / f"{name}.rml"), "-o", str(out), "--json"]) == 0
+    return out / f"{name}_controller"
+
+
 def doc_table(lines: list[str], header: str, after: int = 0) -> list[str]:
     """The rows of the table of a document (its lines) headed by the two lines of `header` (the first
     such table from line `after` on)."""

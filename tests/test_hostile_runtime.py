@@ -4,11 +4,8 @@ ControllerError (or exit code 1) naming what is wrong, and one robot's bad data 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import math
 import re
-import shutil
 import subprocess
 import sys
 import warnings
@@ -22,7 +19,7 @@ from rmc.runtime.agents import Agent
 from rmc.runtime.controller import Controller, ControllerError, Observation, RobotObservation
 from rmc.runtime.models import State
 from rmc.runtime.planner import LocalPlanner
-from conftest import EXAMPLES
+from conftest import compile_on_example1_map
 
 # two robots with a sensor and an action each and a global sensor, on the map of example 1: a few
 # hundred states, compiled in seconds
@@ -46,13 +43,7 @@ GAP = (5.0, 0.5)     # inside the map's boundary, in none of its regions
 
 @pytest.fixture(scope="module")
 def package(tmp_path_factory):
-    src = tmp_path_factory.mktemp("mission")
-    shutil.copy(EXAMPLES / "example1" / "example1.rmap", src / "example1.rmap")
-    (src / "hostile.rml").write_text(MISSION, encoding="utf-8")
-    out = tmp_path_factory.mktemp("build")
-    with contextlib.redirect_stdout(io.StringIO()):
-        assert main(["compile", str(src / "hostile.rml"), "-o", str(out), "--json"]) == 0
-    return out / "hostile_controller"
+    return compile_on_example1_map(tmp_path_factory, "hostile", MISSION)
 
 
 def _robot(position, velocity=(0.0, 0.0), **kw) -> RobotObservation:

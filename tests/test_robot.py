@@ -4,21 +4,17 @@ run against a simulated robot."""
 
 from __future__ import annotations
 
-import contextlib
 import importlib
-import io
 import math
 import re
-import shutil
 import sys
 
 import numpy as np
 import pytest
 
 import rmc.runtime
-from rmc.compiler.cli import main
 from rmc.runtime import controller as rc, models as md
-from conftest import EXAMPLES, REPO
+from conftest import REPO, compile_on_example1_map
 
 # a unicycle and a humanoid, one sensor and one action, on the map of example 1 (seconds to compile)
 MISSION = """\
@@ -43,17 +39,12 @@ NAMES = ("Agent", "Commands", "Controller", "ControllerError", "Drive", "Observa
 @pytest.fixture(scope="module")
 def c(tmp_path_factory):
     """The compiled package, imported (it runs on its own copy of the runtime)."""
-    src = tmp_path_factory.mktemp("mission")
-    shutil.copy(EXAMPLES / "example1" / "example1.rmap", src / "example1.rmap")
-    (src / "robot_api.rml").write_text(MISSION, encoding="utf-8")
-    out = tmp_path_factory.mktemp("build")
-    with contextlib.redirect_stdout(io.StringIO()):
-        assert main(["compile", str(src / "robot_api.rml"), "-o", str(out), "--json"]) == 0
-    sys.path.insert(0, str(out / "robot_api_controller"))
+    project = compile_on_example1_map(tmp_path_factory, "robot_api", MISSION)
+    sys.path.insert(0, str(project))
     try:
         yield importlib.import_module("robot_api_controller")
     finally:
-        sys.path.remove(str(out / "robot_api_controller"))
+        sys.path.remove(str(project))
         for name in [m for m in sys.modules if m.split(".")[0] == "robot_api_controller"]:
             del sys.modules[name]
 
