@@ -221,6 +221,40 @@ class _Obstacles:
     def vertices(self, i: int) -> np.ndarray:
         return self.V[i, :self.counts[i]]
 
+    def holds_deep(self, points: np.ndarray, depth: float) -> bool:
+        """Whether some point lies inside some obstacle's hull, farther than `depth` from its boundary
+        (obstacles whose hull is flat never do)."""
+        if not hasattr(self, "_facets"):
+            rows = [_hull_facets(self.vertices(i)) for i in range(len(self))]
+            kept = [F for F in rows if len(F)]
+            self._facets = (np.vstack(kept) if kept else np.zeros((0, self.n + 1)),
+                            np.cumsum([0] + [len(F) for F in kept])[:-1])
+        E, starts = self._facets
+        if not len(E):
+            return False
+        M = points @ E[:, :-1].T + E[:, -1]                  # ≤ 0 inside each facet's halfspace
+        return bool((np.maximum.reduceat(M, starts, axis=1) < -depth).any())
+
+
+@lru_cache(maxsize=4096)
+def _facets_of(key: bytes, n: int) -> np.ndarray:
+    from scipy.spatial import ConvexHull, QhullError
+
+    V = np.frombuffer(key).reshape(-1, n)
+    try:
+        E = ConvexHull(V).equations                      # unit outward normals and offsets
+    except (QhullError, ValueError):                     # flat, or too few points: no interior
+        return np.zeros((0, n + 1))
+    E.flags.writeable = False
+    return E
+
+
+def _hull_facets(V: np.ndarray) -> np.ndarray:
+    """The facets (a, c) of a vertex set's convex hull, a·x + c ≤ 0 inside with unit a, as rows
+    (kept per vertex set: the same map pieces recur at every step)."""
+    V = np.ascontiguousarray(V, dtype=float)
+    return _facets_of(V.tobytes(), V.shape[1])
+
 
 def prepare(obstacles: Sequence[Any] | _Obstacles, n: int) -> _Obstacles:
     """Obstacle vertex arrays in the form the plane step reads (an `_Obstacles` is taken as it is),
@@ -802,6 +836,20 @@ class DirectedRegion:
     tried: int = 1
 
 
+SKIP_BLOCKED = True       # skip a look-ahead point whose IRIS must fail (`_blocked`), but the last
+
+
+def _blocked(obs: _Obstacles, seed: np.ndarray, require: np.ndarray, tol: float) -> bool:
+    """Whether `free_polytope` must raise SeedInObstacle for this seed and these required points,
+    from any start: a required point lies inside an obstacle, deeper than a thousand times the
+    tolerance. Every plane IRIS keeps has the required points within the tolerance on its near side,
+    so none excludes that obstacle; IRIS then visits it, and no plane, its own or the fallback's,
+    separates it from a point inside it."""
+    n = obs.n
+    scale = max(obs.scale, float(np.max(np.abs(np.vstack([seed.reshape(-1, n), require])))), 1.0)
+    return obs.holds_deep(require, 1e3 * tol * scale)
+
+
 def directed_polytope(obstacles: Sequence[Any], bounds: tuple[Any, Any], p: Any, u_pref: Any, tau: float,
                       radius: float, half_height: float, *, start: Polytope | None = None,
                       lookahead: Sequence[float] = LOOKAHEAD, at_p: tuple[float, float] | None = None,
@@ -826,6 +874,10 @@ def directed_polytope(obstacles: Sequence[Any], bounds: tuple[Any, Any], p: Any,
         # would require the dilated shape at p after all, and a drifted robot could never recover)
         req = (cylinder_points(p, rp, hp) if seed.ndim == 1 else
                np.vstack([cylinder_points(p, rp, hp), cylinder_points(q, radius, half_height)]))
+        if SKIP_BLOCKED and tried < len(lookahead) and _blocked(obstacles, seed, req, kw.get("tol", 1e-9)):
+            last = SeedInObstacle("an obstacle meets the required points")
+            start = None
+            continue
         try:
             P = free_polytope(obstacles, bounds, seed, require=req, start=start, **kw)
         except SeedInObstacle as exc:

@@ -70,3 +70,45 @@ def test_margins_with_the_grids_sizes_are_the_margins():
         Nd = np.broadcast_to(D, (a,) + D.shape)
         assert ag._margins(Nd, c, w0, R, H, 2.0, ag._direction_sizes(n)).tobytes() == \
             ag._margins(Nd, c, w0, R, H, 2.0).tobytes()
+
+
+def _outcome(obs, bounds, p, u, start):
+    try:
+        r = iris.directed_polytope(obs, bounds, p, u, 2.0, 0.45, 0.3, start=start)
+    except iris.SeedInObstacle as exc:
+        return "raised: " + str(exc)
+    P = r.polytope
+    return (P.A.tobytes(), P.b.tobytes(), P.C.tobytes(), P.d.tobytes(), P.sources, r.G.tobytes(), r.h.tobytes(),
+            r.factor, r.tried)
+
+
+def test_look_ahead_points_skipped_as_blocked_change_no_region(monkeypatch):
+    """Among walls and boxes, look-ahead points whose prism lies in an obstacle are skipped without
+    running IRIS; the regions (and the errors) are those of running it, warm or cold."""
+    skipped = []
+    blocked = iris._blocked
+    monkeypatch.setattr(iris, "_blocked", lambda *a: skipped.append(blocked(*a)) or skipped[-1])
+    rng = np.random.default_rng(7)
+    for n in (2, 3):
+        obs = _boxes(n, 30, 10 + n)
+        bounds = (np.vstack([np.eye(n), -np.eye(n)]), np.r_[np.full(n, 10.0), np.zeros(n)])
+        warm = None
+        for _ in range(25):
+            p = rng.uniform(1, 9, n)
+            u = rng.normal(size=n)
+            u *= rng.uniform(0.5, 2.5) / np.linalg.norm(u)
+            monkeypatch.setattr(iris, "SKIP_BLOCKED", True)
+            fast = _outcome(obs, bounds, p, u, warm)
+            monkeypatch.setattr(iris, "SKIP_BLOCKED", False)
+            assert _outcome(obs, bounds, p, u, warm) == fast
+            if not isinstance(fast, str):
+                warm = iris.directed_polytope(obs, bounds, p, u, 2.0, 0.45, 0.3, start=warm).polytope
+    assert any(skipped) and not all(skipped), "some look-ahead points were blocked, others not"
+
+
+def test_blocked_means_a_required_point_deep_in_an_obstacle():
+    box = np.asarray(vertices(Box((0.0, 0.0), (1.0, 1.0))))
+    obs = iris.prepare([box, np.array([[2.0, 2.0], [3.0, 3.0]])], 2)      # the segment has no interior
+    seed = np.zeros(2)
+    assert iris._blocked(obs, seed, np.array([[0.5, 0.5], [5.0, 5.0]]), 1e-9)
+    assert not iris._blocked(obs, seed, np.array([[1.0, 0.5], [2.5, 2.5], [-0.1, 0.5]]), 1e-9)
