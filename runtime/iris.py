@@ -214,6 +214,7 @@ class _Obstacles:
                 self.V[i, len(W):] = W[-1]
         self.X = np.ascontiguousarray(self.V.transpose(2, 1, 0))      # coordinate-major (n, k, N)
         self.scale = max(1.0, float(np.max(np.abs(self.V)))) if len(self.V) else 1.0
+        self._facets: tuple[np.ndarray, np.ndarray] | None = None     # for `holds_deep`, when first asked
 
     def __len__(self) -> int:
         return len(self.V)
@@ -224,7 +225,7 @@ class _Obstacles:
     def holds_deep(self, points: np.ndarray, depth: float) -> bool:
         """Whether some point lies inside some obstacle's hull, farther than `depth` from its boundary
         (obstacles whose hull is flat never do)."""
-        if not hasattr(self, "_facets"):
+        if self._facets is None:
             rows = [_hull_facets(self.vertices(i)) for i in range(len(self))]
             kept = [F for F in rows if len(F)]
             self._facets = (np.vstack(kept) if kept else np.zeros((0, self.n + 1)),
