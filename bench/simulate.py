@@ -249,7 +249,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: bench/simulate.py: {exc}", file=sys.stderr)
         return 1
     if args.worker:               # the rmc of the child's path: never this checkout's in front of it
-        print(json.dumps(worker(*json.loads(args.worker))))
+        try:
+            package, seed, duration, obstacles = json.loads(args.worker)
+        except (ValueError, TypeError):
+            print("error: bench/simulate.py: --worker takes [package, seed, duration, obstacles] as JSON",
+                  file=sys.stderr)
+            return 1
+        print(json.dumps(worker(package, seed, duration, obstacles)))
         return 0
     sys.path.insert(0, str(REPO.parent))      # run from a checkout without installing
     rows = []

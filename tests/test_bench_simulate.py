@@ -77,6 +77,7 @@ def test_the_table_formats_a_row_as_the_docs_do():
     (["--packages", "/nonexistent"], "no example1_controller"),
     (["--against", "/nonexistent"], "holds no rmc package"),
     (["--json", "/nonexistent/out.json"], "cannot write"),
+    (["--worker", "[1, 2"], "--worker takes"),
 ])
 def test_bad_options_are_one_line_errors(capsys, argv, message):
     try:
