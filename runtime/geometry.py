@@ -105,11 +105,14 @@ class Polygon:
 
     vertices: tuple[tuple[float, float], ...]
     _ring: np.ndarray = field(init=False, repr=False, compare=False)
+    _edges: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)   # A[k]B[k]
 
     def __post_init__(self) -> None:
         vs = tuple(_coords(v, 2) for v in self.vertices)
         object.__setattr__(self, "vertices", vs)
-        object.__setattr__(self, "_ring", _frozen_array(_ccw_ring(vs)))
+        ring = _frozen_array(_ccw_ring(vs))
+        object.__setattr__(self, "_ring", ring)
+        object.__setattr__(self, "_edges", (ring, _frozen_array(np.roll(ring, -1, axis=0))))
 
     @property
     def dim(self) -> int:
@@ -386,11 +389,10 @@ def contains_points(shape: Shape, points: Any, tol: float = DEFAULT_TOL) -> np.n
     if isinstance(shape, Box):
         return np.all((P >= np.array(shape.lo) - tol) & (P <= np.array(shape.hi) + tol), axis=1)
     if isinstance(shape, Polygon):
-        ring = shape._ring
-        if len(ring) < 2:
+        if len(shape._ring) < 2:
             return np.zeros(len(P), dtype=bool)
-        near = _segment_distances(P, ring, np.roll(ring, -1, axis=0)).min(axis=1) <= tol
-        return near | _crossing_parity(P, ring)
+        A, B = shape._edges
+        return (_segment_distances(P, A, B).min(axis=1) <= tol) | _crossing_parity(P, A, B)
     if isinstance(shape, ConvexPolyhedron):
         if shape._hull is None:
             return np.zeros(len(P), dtype=bool)
@@ -418,6 +420,11 @@ def boundary_distances(shape: Shape, points: Any) -> np.ndarray:
         inside = np.minimum(P - lo, hi - P).min(axis=1)
         outside = np.linalg.norm(np.maximum(np.maximum(lo - P, P - hi), 0.0), axis=1)
         return np.where(inside >= 0, inside, -outside)
+    if isinstance(shape, Polygon) and len(shape._ring) >= 2:
+        # the distance to the edges once, for the sign as well (`contains_points` with tol 0)
+        A, B = shape._edges
+        d = _segment_distances(P, A, B).min(axis=1)
+        return np.where((d <= 0.0) | _crossing_parity(P, A, B), d, -d)
     if shape.dim == 2:
         ring = _ring_of(shape)
         d = _segment_distances(P, ring, np.roll(ring, -1, axis=0)).min(axis=1)
@@ -727,15 +734,15 @@ def _shared_length(Pa: np.ndarray, Pb: np.ndarray, tol: float) -> float:
     return float(np.maximum(hi - lo, 0.0).sum())
 
 
-def _crossing_parity(P: np.ndarray, ring: np.ndarray) -> np.ndarray:
-    A, B = ring, np.roll(ring, -1, axis=0)
-    inside = np.zeros(len(P), dtype=bool)
-    for a, b in zip(A, B):
-        straddle = (a[1] > P[:, 1]) != (b[1] > P[:, 1])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = a[0] + (P[:, 1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
-        inside ^= straddle & (P[:, 0] < x)
-    return inside
+def _crossing_parity(P: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Whether a ray from each point toward +x crosses the edges A[k]B[k] an odd number of times,
+    all edges at once (the same arithmetic per edge and point as edge by edge)."""
+    py = P[:, 1][:, None]
+    a0, a1, b0, b1 = A[:, 0], A[:, 1], B[:, 0], B[:, 1]
+    straddle = (a1 > py) != (b1 > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = a0 + (py - a1) * (b0 - a0) / (b1 - a1)
+    return np.logical_xor.reduce(straddle & (P[:, 0][:, None] < x), axis=1)
 
 
 def _segment_distances(P: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:

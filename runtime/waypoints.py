@@ -278,7 +278,7 @@ class Waypoints:
                 if index.is_box[k]:         # a box's test is exact per point: all of them at once
                     out[free & boxes[index.slot[k]]] = k
                 else:
-                    hit = index.contains_region(k, Q[free], tol)
+                    hit = geometry.contains_points(r.shape, Q[free], tol)
                     out[np.flatnonzero(free)[hit]] = k
         return out
 

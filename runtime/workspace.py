@@ -195,10 +195,6 @@ class RegionIndex:
         self.lo = np.array([self.shapes[k].lo for k in self.boxes], dtype=float).reshape(-1, n)
         self.hi = np.array([self.shapes[k].hi for k in self.boxes], dtype=float).reshape(-1, n)
         self._grown = {self.tolerance: (self.lo - self.tolerance, self.hi + self.tolerance)}
-        # a polygon's edges A[k]B[k], as `geometry` walks its ring
-        self.edges = {k: (ring, np.roll(ring, -1, axis=0)) for k, ring in
-                      ((k, s._ring) for k, s in enumerate(self.shapes) if isinstance(s, geometry.Polygon))
-                      if len(ring) >= 2}
 
     def in_boxes(self, P: np.ndarray, tol: float) -> np.ndarray:
         """(boxes, m): whether each point lies in each box region, within `tol`."""
@@ -207,13 +203,6 @@ class RegionIndex:
         lo, hi = self._grown[tol]
         return np.all((P[None] >= lo[:, None]) & (P[None] <= hi[:, None]), axis=2)
 
-    def contains_region(self, k: int, P: np.ndarray, tol: float) -> np.ndarray:
-        """`geometry.contains_points` of region k for the rows of P ((m, n) floats)."""
-        if k in self.edges:
-            A, B = self.edges[k]
-            return (geometry._segment_distances(P, A, B).min(axis=1) <= tol) | _crossings(P, A, B)
-        return geometry.contains_points(self.shapes[k], P, tol)
-
     def contains(self, points: Any, tol: float) -> np.ndarray:
         """(regions, m): `geometry.contains_points` of every region for the rows of `points`."""
         P = np.asarray(points, dtype=float).reshape(-1, self.lo.shape[1])
@@ -221,7 +210,7 @@ class RegionIndex:
         out[self.boxes] = self.in_boxes(P, tol)
         for k in range(len(self.shapes)):
             if not self.is_box[k]:
-                out[k] = self.contains_region(k, P, tol)
+                out[k] = geometry.contains_points(self.shapes[k], P, tol)
         return out
 
     def locate(self, point: Any) -> str | None:
@@ -229,7 +218,7 @@ class RegionIndex:
         P = np.asarray(point, dtype=float)[None, :]
         inside = self.in_boxes(P, self.tolerance)[:, 0]
         for k in range(len(self.shapes)):
-            if inside[self.slot[k]] if self.is_box[k] else self.contains_region(k, P, self.tolerance)[0]:
+            if inside[self.slot[k]] if self.is_box[k] else geometry.contains_points(self.shapes[k], P, self.tolerance)[0]:
                 return self.names[k]
         return None
 
@@ -242,27 +231,9 @@ class RegionIndex:
         outside = np.linalg.norm(np.maximum(np.maximum(lo - p, p - hi), 0.0), axis=1)
         out[self.boxes] = np.where(inside >= 0, inside, -outside)
         for k, shape in enumerate(self.shapes):
-            if self.is_box[k]:
-                continue
-            if k in self.edges:             # the distance to the edges once, for the sign as well
-                A, B = self.edges[k]
-                P = p[None, :]
-                d = geometry._segment_distances(P, A, B).min(axis=1)
-                out[k] = np.where((d <= 0.0) | _crossings(P, A, B), d, -d)[0]
-            else:
+            if not self.is_box[k]:
                 out[k] = geometry.boundary_distances(shape, p)[0]
         return out
-
-
-def _crossings(P: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """`geometry._crossing_parity` with the edges A[k]B[k] given, all edges at once: the same
-    arithmetic per edge and point, so the same parity."""
-    py = P[:, 1][:, None]
-    a0, a1, b0, b1 = A[:, 0], A[:, 1], B[:, 0], B[:, 1]
-    straddle = (a1 > py) != (b1 > py)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x = a0 + (py - a1) * (b0 - a0) / (b1 - a1)
-    return np.logical_xor.reduce(straddle & (P[:, 0][:, None] < x), axis=1)
 
 
 def _point(value: Any, where: str, dim: int) -> list[float]:

@@ -67,3 +67,24 @@ def test_the_mixed_map_has_both_kinds_and_points_in_each_region():
     assert {type(r.shape) for r in ws.regions} == {geometry.Box, geometry.Polygon}
     located = {ws.locate(p) for p in _points(ws)}
     assert located == {"a", "b", "c", "d", None}
+
+
+def _parity_edge_by_edge(P: np.ndarray, ring: np.ndarray) -> np.ndarray:
+    """The crossing parity walked one edge at a time (the reference for `geometry._crossing_parity`)."""
+    inside = np.zeros(len(P), dtype=bool)
+    for a, b in zip(ring, np.roll(ring, -1, axis=0)):
+        straddle = (a[1] > P[:, 1]) != (b[1] > P[:, 1])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = a[0] + (P[:, 1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
+        inside ^= straddle & (P[:, 0] < x)
+    return inside
+
+
+def test_the_crossing_parity_over_all_edges_at_once_is_the_edge_by_edge_one(workspace):
+    P = _points(workspace, 3)
+    polygons = [r.shape for r in workspace.regions if isinstance(r.shape, geometry.Polygon)]
+    for shape in polygons:
+        A, B = shape._edges
+        assert np.array_equal(geometry._crossing_parity(P, A, B), _parity_edge_by_edge(P, shape._ring))
+    if workspace.name == "mixed":
+        assert polygons
