@@ -9,7 +9,9 @@ over every state s (inputs and outputs) and next inputs s', with ρe the environ
 and the environment's initial condition must stay satisfiable. A candidate that fails would let the
 system win by making the environment unable to move, which is no promise a user can keep. Both
 questions go to z3 over the Boolean encoding of the spec (`encoding.encode_spec`). z3 enters the
-project only here.
+project only here. Each question gets a z3 context of its own: z3's shared default context is not
+safe to use from two threads (the revision certifies in a thread, `revise._Certificate`), and even
+the release of a stale expression by the garbage collector touches the context it belongs to.
 
 >>> from rmc.compiler.ir import Spec, Variable, Formula, Var, Next, Not, Implies, ENV, SYS
 >>> s = Spec("s", (Variable("x", ENV), Variable("y", SYS)),
@@ -36,20 +38,20 @@ class Verdict:
     undecided: bool = False       # z3 gave up (timeout): `ok` is False but nothing was shown
 
 
-def _translate(expr: Expr, current: dict, following: dict, z3):
+def _translate(expr: Expr, current: dict, following: dict, z3, ctx):
     def go(e: Expr, primed: bool):
         if isinstance(e, Const):
-            return z3.BoolVal(e.value)
+            return z3.BoolVal(e.value, ctx)
         if isinstance(e, Var):
             return (following if primed else current)[e.name]
         if isinstance(e, Not):
-            return z3.Not(go(e.arg, primed))
+            return z3.Not(go(e.arg, primed), ctx)
         if isinstance(e, And):
-            return z3.And([go(a, primed) for a in e.args]) if e.args else z3.BoolVal(True)
+            return z3.And([go(a, primed) for a in e.args]) if e.args else z3.BoolVal(True, ctx)
         if isinstance(e, Or):
-            return z3.Or([go(a, primed) for a in e.args]) if e.args else z3.BoolVal(False)
+            return z3.Or([go(a, primed) for a in e.args]) if e.args else z3.BoolVal(False, ctx)
         if isinstance(e, Implies):
-            return z3.Implies(go(e.lhs, primed), go(e.rhs, primed))
+            return z3.Implies(go(e.lhs, primed), go(e.rhs, primed), ctx)
         if isinstance(e, Iff):
             return go(e.lhs, primed) == go(e.rhs, primed)
         if isinstance(e, Next):
@@ -65,28 +67,29 @@ def keeps_environment_moving(spec: Spec, candidate: Expr, timeout_ms: int = 60_0
     to move in every state where it could, and its initial condition satisfiable."""
     import z3
 
+    ctx = z3.Context()
     boolean = encode_spec(spec)
     cand = encode_expr(candidate, spec)
     inputs = [v.name for v in boolean.inputs]
-    current = {v.name: z3.Bool(v.name) for v in boolean.variables}
-    moved_a = {x: z3.Bool(f"{x}'a") for x in inputs}
-    moved_b = {x: z3.Bool(f"{x}'b") for x in inputs}
+    current = {v.name: z3.Bool(v.name, ctx) for v in boolean.variables}
+    moved_a = {x: z3.Bool(f"{x}'a", ctx) for x in inputs}
+    moved_b = {x: z3.Bool(f"{x}'b", ctx) for x in inputs}
 
     def rho(nxt: dict, extra: Expr | None = None):
-        parts = [_translate(f.expr, current, nxt, z3) for f in boolean.env_safety]
+        parts = [_translate(f.expr, current, nxt, z3, ctx) for f in boolean.env_safety]
         if extra is not None:
-            parts.append(_translate(extra, current, nxt, z3))
-        return z3.And(parts) if parts else z3.BoolVal(True)
+            parts.append(_translate(extra, current, nxt, z3, ctx))
+        return z3.And(parts) if parts else z3.BoolVal(True, ctx)
 
-    init = [_translate(f.expr, current, {}, z3) for f in boolean.env_init]
-    solver = z3.Solver()
+    init = [_translate(f.expr, current, {}, z3, ctx) for f in boolean.env_init]
+    solver = z3.Solver(ctx=ctx)
     solver.set("timeout", timeout_ms)
     solver.add(*init)
     if solver.check() != z3.sat:
         return Verdict(False, "the environment's initial condition is unsatisfiable")
 
     # A counterexample: a state with some move under ρe but none under ρe ∧ candidate.
-    solver = z3.Solver()
+    solver = z3.Solver(ctx=ctx)
     solver.set("timeout", timeout_ms)
     solver.add(rho(moved_a))
     solver.add(z3.ForAll(list(moved_b.values()), z3.Not(rho(moved_b, cand))))
@@ -107,16 +110,21 @@ def implies(spec: Spec, a: Expr, b: Expr, timeout_ms: int = 60_000) -> bool:
 
     from .encoding import domain_constraint
 
+    ctx = z3.Context()
     boolean = encode_spec(spec)
-    current = {v.name: z3.Bool(v.name) for v in boolean.variables}
-    following = {v.name: z3.Bool(v.name + "'") for v in boolean.variables}
+    current = {v.name: z3.Bool(v.name, ctx) for v in boolean.variables}
+    following = {v.name: z3.Bool(v.name + "'", ctx) for v in boolean.variables}
     domains = [d for v in spec.variables if (d := domain_constraint(v)) is not None]
-    solver = z3.Solver()
+    solver = z3.Solver(ctx=ctx)
     solver.set("timeout", timeout_ms)
+
+    def translate(e: Expr):
+        return _translate(e, current, following, z3, ctx)
+
     for d in domains:   # already over the bits
-        solver.add(_translate(d, current, following, z3), _translate(Next(d), current, following, z3))
-    solver.add(_translate(encode_expr(a, spec), current, following, z3))
-    solver.add(z3.Not(_translate(encode_expr(b, spec), current, following, z3)))
+        solver.add(translate(d), translate(Next(d)))
+    solver.add(translate(encode_expr(a, spec)))
+    solver.add(z3.Not(translate(encode_expr(b, spec)), ctx))
     answer = solver.check()
     assert answer != z3.unknown, f"z3 could not decide an implication: {solver.reason_unknown()}"
     return answer == z3.unsat

@@ -207,6 +207,47 @@ def test_a_certificate_that_rejects_stops_the_revision(monkeypatch):
         revise(compiled.spec)
 
 
+RACE = """
+import sys, threading, z3
+from rmc.compiler.consistency import implies, keeps_environment_moving
+from rmc.compiler.ir import ENV, SYS, And, Formula, Implies, Next, Not, Or, Spec, Var, Variable
+
+n = 12
+spec = Spec("s", tuple(Variable(f"x{i}", ENV) for i in range(n)) + tuple(Variable(f"y{i}", SYS) for i in range(n)),
+            env_safety=tuple(Formula(Implies(Var(f"y{i}"), Or((Next(Var(f"x{i}")), Next(Var(f"x{(i + 1) % n}"))))))
+                             for i in range(n)))
+stuck = And(tuple(Implies(Var(f"y{i}"), Not(Next(Var(f"x{i}")))) for i in range(n)))
+answers = []
+
+def certify():
+    for _ in range(10):
+        answers.append((keeps_environment_moving(spec, stuck).ok, implies(spec, stuck, stuck)))
+
+thread = threading.Thread(target=certify)
+thread.start()
+while thread.is_alive():   # the main thread keeps making and dropping expressions of z3's default context
+    names = [z3.Bool(f"m{i}") for i in range(50)]
+    both = z3.And(names)
+    del names, both
+print(sorted(set(answers)))
+"""
+
+
+def test_z3_questions_asked_in_a_thread_are_safe_beside_z3_work_in_the_main_thread(tmp_path):
+    """The certificate runs in a thread (`revise._Certificate`); z3's default context shared with
+    the main thread crashed the interpreter (a segmentation fault in `Z3_solver_assert`) or failed
+    with 'ast is not an expression'. Each question now has a context of its own."""
+    import subprocess
+    import sys
+
+    try:   # the shared context could also hang; a few seconds of work get minutes
+        out = subprocess.run([sys.executable, "-c", RACE], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    except subprocess.TimeoutExpired:
+        pytest.fail("z3 in a thread beside the main thread's z3 work did not finish")
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[(False, True)]"
+
+
 # ------------------------------------------------------------------------------------ examples
 
 @pytest.mark.parametrize("name", ["example1", "quadrotors", "garbage_collection"])
