@@ -268,8 +268,8 @@ def main(argv=None) -> int:
       "region is not navigable) or entering a static obstacle. **Clearance**: the least surface distance "
       "between two agents over a run.")
     w("- **Deadlock**: sensed by the controller (`rmc.runtime.deadlock`): a robot the strategy sends to another "
-      "region whose speed stays below 10% of its top speed for 3 s; two such robots within 1 m of each other "
-      "are a pairwise deadlock. Sensed again while nothing changes, it is the same deadlock. **Answered**: the "
+      "region whose speed stays below 10% of its top speed for 3 s; such a robot within 1 m of another robot "
+      "as slow (stuck too, held in its region by the strategy, or queuing) is in pairwise deadlock with it. Sensed again while nothing changes, it is the same deadlock. **Answered**: the "
       "deadlock input was raised and the strategy took a transition for it (it redirected a robot). "
       "**Unanswered (red)**: the input was raised but the strategy has no transition for it — the mined "
       "assumptions promise it does not happen there (red transitions of Fig. 3a). **No input**: the "

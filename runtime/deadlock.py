@@ -2,10 +2,13 @@
 
 A robot is *stuck* when the strategy sends it to another region and its speed stays below a threshold
 (a fraction of its top speed) for a dwell time. Two stuck robots closer than a distance (between their
-surfaces) are in *pairwise* deadlock (input x^ij), a stuck robot alone in *singleton* deadlock (x^i,
-which exists only with `dynamic obstacles`). The sensor reports rising edges: one event per detection,
-after which the robots' dwell timers start again, so a robot that stays stuck is reported again one
-dwell later. At most one event per update (the environment assumption "at most one deadlock input at a
+surfaces) are in *pairwise* deadlock (input x^ij); so are a stuck robot and any slow robot as close:
+one the strategy holds in its region is in its way, and only the pairwise input lets the strategy
+move it (Eq. (4): one of the two reacts; a held robot reacts by leaving); one whose own dwell started
+again (it was just reported, or it queues behind the first) blocks it as much. A stuck robot alone
+is in *singleton* deadlock (x^i, which exists only with `dynamic obstacles`). The sensor reports
+rising edges: one event per detection, after which the robots' dwell timers start again, so a robot
+that stays stuck is reported again one dwell later. At most one event per update (the environment assumption "at most one deadlock input at a
 time"); others wait for the next update.
 
 >>> s = DeadlockSensor({"a": 1.0}, {"a": 0.2}, singles={"a": "a.blocked"}, pairs={})
@@ -60,9 +63,9 @@ class DeadlockSensor:
         """One sensing step at `time`: `moving[r]` says whether the strategy sends r to another region."""
         s = self.settings
         stuck = []
+        slow = {r: speeds[r] < s.speed_fraction * self.max_speeds[r] for r in self.robots}
         for r in self.robots:
-            slow = moving[r] and speeds[r] < s.speed_fraction * self.max_speeds[r]
-            if not slow:
+            if not (moving[r] and slow[r]):
                 self._slow_since[r] = None
                 continue
             if self._slow_since[r] is None:
@@ -71,14 +74,26 @@ class DeadlockSensor:
                 stuck.append(r)
         if not stuck:
             return None
+
+        def close(a: str, b: str) -> bool:
+            gap = float(np.linalg.norm(np.subtract(positions[a], positions[b]))) - self.radii[a] - self.radii[b]
+            return gap < s.distance
+
+        def pair(a: str, b: str, onset: float) -> Detection:
+            for r in (a, b):
+                if self._slow_since[r] is not None:
+                    self._slow_since[r] = time
+            return Detection(tuple(sorted((a, b), key=self.robots.index)), self.pairs.get(tuple(sorted((a, b)))),
+                             onset)
+
         for i, a in enumerate(stuck):
             for b in stuck[i + 1:]:
-                gap = float(np.linalg.norm(np.subtract(positions[a], positions[b]))) - self.radii[a] - self.radii[b]
-                if gap < s.distance:
-                    onset = min(self._slow_since[a], self._slow_since[b])
-                    for r in (a, b):
-                        self._slow_since[r] = time
-                    return Detection((a, b), self.pairs.get(tuple(sorted((a, b)))), onset)
+                if close(a, b):
+                    return pair(a, b, min(self._slow_since[a], self._slow_since[b]))
+        for a in stuck:
+            for b in self.robots:
+                if b != a and slow[b] and close(a, b):
+                    return pair(a, b, self._slow_since[a])
         a = stuck[0]
         onset = self._slow_since[a]
         self._slow_since[a] = time

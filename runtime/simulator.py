@@ -12,7 +12,8 @@ map's doorways (`waypoints`), of one of three kinds:
   the paper's Sect. 7 setting);
 - `blocker`: scripted to walk to the narrowest passage of the map (the region with the smallest depth
   among those with two or more neighbours), stop there for `blocker_hold` seconds, then walk on at
-  constant speed.
+  constant speed. Robots in its way stop it like a `constant` one; after `GIVE_UP` seconds of waiting
+  it stands where it is as if it had arrived (it waited for ever for robots that waited for it).
 
 The controller sees each obstacle's position and velocity, its radius grown by `sensing_margin` (the
 allowance a real perception system adds; collisions are counted with the true radii). Sensors follow
@@ -160,7 +161,7 @@ class _Obstacle:
         goal = self._goal()
         p = self.position
         if self.planner is None:
-            self._walk(goal, dt, robots)
+            self._walk(goal, t, dt, robots)
         else:
             # like a robot's: the regions it is in, heads for and overlaps (an obstacle in a doorway
             # overlaps the region behind it, which must not be a wall to it)
@@ -177,7 +178,7 @@ class _Obstacle:
             else:
                 self.final = None
 
-    def _walk(self, goal: np.ndarray, dt: float, robots: Sequence[Agent]) -> None:
+    def _walk(self, goal: np.ndarray, t: float, dt: float, robots: Sequence[Agent]) -> None:
         """Straight at constant speed toward the goal point; it stops rather than close in on a robot
         (the paper's guarantee assumes obstacles keep their velocity: they do, between turns and
         stops)."""
@@ -192,7 +193,11 @@ class _Obstacle:
             self.state = replace(self.state, velocity=tuple(np.zeros(p.size)))
             self.waited += dt
             if self.waited >= GIVE_UP:          # a person who waits long enough goes elsewhere
-                self.final, self.waited = None, 0.0
+                self.waited = 0.0
+                if self.choke is not None and not self.held:     # a blocker stands here instead
+                    self.hold_until = t + self.settings.blocker_hold
+                else:
+                    self.final = None
             return
         self.waited = 0.0
         self.state = replace(self.state, position=tuple(p + v * dt), velocity=tuple(v))

@@ -157,6 +157,37 @@ def test_pairwise_deadlock_when_two_stuck_robots_are_close():
     assert events[:2] == [Detection(("a", "b"), "a.b.blocked"), Detection(("c",), "c.blocked")]
 
 
+def test_a_stuck_robot_next_to_a_robot_held_in_its_region_is_a_pairwise_deadlock():
+    """Fig. 1(c), seed 0: blue, sent back through the passage, stood behind green, whom the strategy
+    held in the passage; sensed as blue's singleton deadlock (a red transition), it never ended.
+    The held robot is in the way: the pairwise input lets the strategy move it."""
+    s = _sensor()
+    pos = {"a": (0, 0), "b": (0.9, 0), "c": (9, 0)}
+    moving = {"a": True, "b": False, "c": True}
+    events = [d for t in range(0, 21) if (d := s.update(t / 10, pos, {"a": 0.0, "b": 0.01, "c": 1.0}, moving))]
+    assert events == [Detection(("a", "b"), "a.b.blocked")]
+    # a held robot that is far away, or moving within its region, leaves a singleton deadlock
+    for where, speed in (((5.0, 0), 0.01), ((0.9, 0), 0.5)):
+        s = _sensor()
+        pos = {"a": (0, 0), "b": where, "c": (9, 0)}
+        events = [d for t in range(0, 21) if (d := s.update(t / 10, pos, {"a": 0.0, "b": speed, "c": 1.0}, moving))]
+        assert events == [Detection(("a",), "a.blocked")]
+    # Fig. 1(c), seed 1: b queues behind a in the passage, slow since a little after a; they were
+    # reported one at a time, each while the other's dwell had started again, as singletons forever
+    s = _sensor()
+    pos = {"a": (0, 0), "b": (0.9, 0), "c": (9, 0)}
+    moving = {"a": True, "b": True, "c": True}
+    events = [d for t in range(0, 81)
+              if (d := s.update(t / 10, pos, {"a": 0.0, "b": 0.0 if t >= 8 else 1.0, "c": 1.0}, moving))]
+    assert events and set(events) == {Detection(("a", "b"), "a.b.blocked")}
+    # two stuck robots come first
+    s = _sensor(singles={})
+    pos = {"a": (0, 0), "b": (0.9, 0), "c": (0.5, 0.5)}
+    moving = {"a": False, "b": True, "c": True}
+    events = [d for t in range(0, 21) if (d := s.update(t / 10, pos, {"a": 0.0, "b": 0.0, "c": 0.0}, moving))]
+    assert events[0] == Detection(("b", "c"), None)
+
+
 def test_deadlock_without_an_input_is_still_sensed():
     s = _sensor(singles={})
     pos = {"a": (0, 0), "b": (5, 0), "c": (9, 0)}

@@ -199,6 +199,21 @@ def test_a_held_deadlock_input_is_not_counted_as_a_violation_on_every_step(examp
     assert m["assumption_violations"] <= m["deadlocks"], m
 
 
+def test_a_blocker_kept_from_the_passage_by_robots_stands_where_it_is_then_walks_on(example1_with_obstacles):
+    """Example1 with a blocker, seed 1: both robots queue in the passage behind the blocker on its way
+    to the passage's middle. It waited for them, giving up only to head for the same point, and they
+    for it, to the end of the run (1 goal in 120 s). Giving up, it now stands where it is for the
+    blocker's hold, then walks on; and the two robots, one stuck behind the other, are sensed as a
+    pairwise deadlock rather than as two singletons reported in turn."""
+    r = simulate(example1_with_obstacles["eq2"], seed=1, duration=120.0, obstacles=1, kind="blocker")
+    (blocker,) = r.obstacles
+    moved = np.linalg.norm(np.diff(blocker, axis=0), axis=1) > 1e-9
+    last_move = r.times[1:][moved].max()
+    assert last_move > 60.0, last_move           # it walked on after standing
+    assert any(e["robots"] == ("blue", "green") for e in r.events), r.events
+    assert r.metrics["goals_reached"] >= 3 and r.metrics["collisions"] == 0, r.metrics
+
+
 def test_going_round_an_obstacle_along_a_boundary_does_not_carry_a_robot_into_a_third_region(
         example1_with_obstacles):
     """Example1 with the detour, a blocker, seed 0: blue heads from G1 through the north west toward
