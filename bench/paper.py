@@ -281,7 +281,9 @@ def main(argv=None) -> int:
     w("- **Obstacle models** (`rmc.runtime.simulator`): *cooperative* obstacles walk random routes through the "
       "map's doorways, planned with the same local planner as the robots (reciprocal avoidance), as in the "
       "paper's experiments; *blocker*s walk to the map's narrowest passage (the thinnest region with two or "
-      "more neighbours), stand there 40 s, then walk on at constant velocity. Obstacles move at 60% of the "
+      "more neighbours), stand there 40 s (where they stalled, when robots keep them from its middle), then "
+      "walk on at constant velocity. An obstacle stalled on its way for 3 s turns to the route leading farthest "
+      "from the robots. Obstacles move at 60% of the "
       "slowest robot's top speed and are reported to the controller with a 0.1 m sensing margin.\n")
 
     w("## Fig. 1: Example 1 four ways\n")

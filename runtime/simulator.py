@@ -6,10 +6,12 @@ map's doorways (`waypoints`), of one of three kinds:
 
 - `constant`: straight legs at constant speed, ignoring everyone (the robots take full responsibility),
   turning at each route point, and not coming closer than `COURTESY` to a robot (it stops, and after
-  `GIVE_UP` seconds of waiting turns to another route): it does not walk into a robot that has nowhere
-  to go;
+  `GIVE_UP` seconds of waiting turns to another route, one whose first step leads away from the
+  robots where there is one): it does not walk into a robot that has nowhere to go;
 - `cooperative`: the same routes, but planned with the local planner like a robot (reciprocal avoidance,
-  the paper's Sect. 7 setting);
+  the paper's Sect. 7 setting); stalled (closing in on its goal slower than `STALLED` of its top
+  speed: face to face with a robot, braking, or circling a point) for `GIVE_UP` seconds, it too
+  turns to another route;
 - `blocker`: scripted to walk to the narrowest passage of the map (the region with the smallest depth
   among those with two or more neighbours), stop there for `blocker_hold` seconds, then walk on at
   constant speed. Robots in its way stop it like a `constant` one; after `GIVE_UP` seconds of waiting
@@ -28,7 +30,11 @@ controller), `deadlocks_resolved` (those after which a robot of the event entere
 strategy sent it to, other than the one it was stuck in, within `resolve_window` seconds),
 `deadlocks_answered` (the strategy reacted), `assumption_violations`,
 `goals_reached` (system goals met, counted by the strategy's goal index), `distance_travelled` (by all
-robots, m), `steps`, `braking_steps`, `planner_ms_median`.
+robots, m), `steps`, `braking_steps`, `planner_ms_median`, `obstacle_speed` (the obstacles' top
+speed, m/s), and for each dynamic obstacle `obstacle_distance` (m walked) and
+`obstacle_braking_share` (the share of steps it was stalled on its way, closing in on its goal
+slower than `STALLED` of its top speed: stopped for a robot, braking, face to face with one, or
+circling a point; a blocker's stand does not count).
 """
 
 from __future__ import annotations
@@ -54,7 +60,9 @@ from .planner import LocalPlanner
 
 KINDS = ("cooperative", "constant", "blocker")
 COURTESY = 1.0   # m: a constant-velocity obstacle does not come closer than this to a robot
-GIVE_UP = 10.0   # s: ... and after waiting this long for one, it turns to another route
+GIVE_UP = 3.0    # s: ... and after waiting this long for one, it turns to another route
+LOOK_ON = 1.0    # s: a cooperative obstacle takes its next leg this far (at top speed) from the goal
+STALLED = 0.1    # an obstacle closing in on its goal slower than this fraction of its top speed is stalled
 MAX_OBSTACLES = 100      # beyond it a small map holds more obstacles than room, and steps take seconds
 MAX_DURATION = 86_400.0  # s: one simulated day (about 860,000 steps)
 FIGURES = {"plot": (".png", ".svg"), "animate": (".gif", ".mp4")}
@@ -116,6 +124,8 @@ class _Obstacle:
         self.hold_until: float | None = None
         self.waited = 0.0
         self.held = False
+        self.travelled = 0.0                  # m walked
+        self.braking = 0                      # steps it wanted to move and could not (not a blocker's stand)
         self.choke = choke if kind == "blocker" else None
         self.planner = (LocalPlanner(model, ((), ctl.planners[ctl.robots[0]].bounds),
                                      replace(ctl.settings, seed=int(rng.integers(1 << 30))))
@@ -161,45 +171,76 @@ class _Obstacle:
         goal = self._goal()
         p = self.position
         if self.planner is None:
-            self._walk(goal, t, dt, robots)
+            self._walk(goal, dt, robots)
         else:
             # like a robot's: the regions it is in, heads for and overlaps (an obstacle in a doorway
             # overlaps the region behind it, which must not be a wall to it)
             static = self.ctl.static_pieces(self.planner, p, self.region, self.target)
             cmd = self.planner.step(self.state, goal, robots, (), static=static)
             self.state, _ = md.advance(self.model, self.state, cmd.velocity, dt, heading=cmd.heading)
+        self.travelled += float(np.linalg.norm(self.position - p))
+        progress = float(np.linalg.norm(goal - p) - np.linalg.norm(goal - self.position))
         seen = self.ctl.workspace.locate(self.position)
         if seen is not None:
             self.region = seen
-        close = max(0.1, self.model.max_speed * dt)
+        # a planned obstacle slows down toward its goal: it takes the next leg a second before it
+        # would stop there, as a person walks on rather than stopping at every point of a route
+        close = max(0.1, self.model.max_speed * (dt if self.planner is None else LOOK_ON))
         if self.final is not None and self.region == self.target and np.linalg.norm(self.position - self.final) <= close:
             if self.choke is not None and not self.held and self.region == self.choke:
                 self.hold_until = t + self.settings.blocker_hold     # stand in the passage
             else:
                 self.final = None
+            return
+        if progress >= STALLED * self.model.max_speed * dt:
+            self.waited = 0.0
+            return
+        # stalled on its way: stopped for a robot, braking, face to face with one, or circling a point
+        self.braking += 1
+        self.waited += dt
+        if self.waited >= GIVE_UP:          # a person who waits long enough goes elsewhere
+            self.waited = 0.0
+            if self.choke is not None and not self.held:     # a blocker stands here instead
+                self.hold_until = t + self.settings.blocker_hold
+            else:
+                self._turn_away(dt, robots)
 
-    def _walk(self, goal: np.ndarray, t: float, dt: float, robots: Sequence[Agent]) -> None:
+    def _turn_away(self, dt: float, robots: Sequence[Agent]) -> None:
+        """A new leg, toward a neighbouring region or a point of its own (in random order, a random
+        point each), whose first step leads farthest from the robots (the least surface distance
+        after it; ties go to the first drawn)."""
+        ws, wp = self.ctl.workspace, self.ctl.waypoints
+        p = self.position
+        best = None
+        choices = [*ws.neighbours(self.region), self.region]
+        for k in self.rng.permutation(len(choices)):
+            nxt = choices[int(k)]
+            self.target, self.final = nxt, wp.sample(nxt, self.rng)
+            delta = self._goal() - p
+            dist = float(np.linalg.norm(delta))
+            if dist < 1e-9:
+                continue
+            q = p + delta / dist * self.model.max_speed * dt
+            room = min((float(np.linalg.norm(np.asarray(a.position, dtype=float) - q)) - a.radius
+                        for a in robots), default=math.inf)
+            if best is None or room > best[0]:
+                best = (room, self.target, self.final)
+        if best is None:
+            self.final = None
+        else:
+            _room, self.target, self.final = best
+
+    def _walk(self, goal: np.ndarray, dt: float, robots: Sequence[Agent]) -> None:
         """Straight at constant speed toward the goal point; it stops rather than close in on a robot
         (the paper's guarantee assumes obstacles keep their velocity: they do, between turns and
         stops)."""
         p = self.position
         delta = goal - p
         dist = float(np.linalg.norm(delta))
-        if dist < 1e-9:
+        v = delta / dist * min(self.model.max_speed, dist / dt) if dist >= 1e-9 else np.zeros(p.size)
+        if dist < 1e-9 or self._would_bump(p, v * dt, robots):
             self.state = replace(self.state, velocity=tuple(np.zeros(p.size)))
             return
-        v = delta / dist * min(self.model.max_speed, dist / dt)
-        if self._would_bump(p, v * dt, robots):
-            self.state = replace(self.state, velocity=tuple(np.zeros(p.size)))
-            self.waited += dt
-            if self.waited >= GIVE_UP:          # a person who waits long enough goes elsewhere
-                self.waited = 0.0
-                if self.choke is not None and not self.held:     # a blocker stands here instead
-                    self.hold_until = t + self.settings.blocker_hold
-                else:
-                    self.final = None
-            return
-        self.waited = 0.0
         self.state = replace(self.state, position=tuple(p + v * dt), velocity=tuple(v))
 
     def _would_bump(self, p: np.ndarray, move: np.ndarray, robots: Sequence[Agent]) -> bool:
@@ -473,6 +514,9 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
         "steps": steps,
         "braking_steps": braking,
         "planner_ms_median": round(float(np.median(planner_ms)), 3) if planner_ms else 0.0,
+        "obstacle_speed": round(obstacles[0].model.max_speed, 4) if obstacles else None,
+        "obstacle_distance": [round(o.travelled, 3) for o in obstacles],
+        "obstacle_braking_share": [round(o.braking / max(steps, 1), 4) for o in obstacles],
     }
     return Result(metrics, np.array(times), {n: np.array(v) for n, v in traj.items()},
                   [np.array(v) for v in obs_traj], obstacles[0].model.radius if obstacles else 0.0, region_log,

@@ -62,6 +62,15 @@ def test_no_collision_over_twenty_seeds(packages, name):
         assert metrics["min_clearance"] >= 0
     # the robots went about their task meanwhile: the runs are not safe by standing still
     assert all(m["distance_travelled"] > 1.0 for m, _ in runs), [m["distance_travelled"] for m, _ in runs]
+    # nor are they safe because the obstacles stood still: each walks at least half of what its speed
+    # allows (before obstacles turned away from robots they waited for, one walked 3% of it). In the
+    # two-floor building a quarter: a planned obstacle climbs the stairs at a fraction of its speed,
+    # and the robots use the opening it heads for.
+    share = 0.25 if name == "quadrotors" else 0.5
+    for m, _ in runs:
+        allowed = m["obstacle_speed"] * duration
+        assert len(m["obstacle_distance"]) == obstacles
+        assert all(d >= share * allowed for d in m["obstacle_distance"]), (m["seed"], m["obstacle_distance"], allowed)
     if name == "garbage_collection":
         # the humanoids (0.1 m/s) need minutes to reach a goal (see the test below); in these runs
         # they walk, nearly all the time at top speed, rather than wait for the people to pass
