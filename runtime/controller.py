@@ -54,6 +54,8 @@ FORMAT = "rmc-controller"
 VERSION = 2
 STUTTER_PERIOD = 0.2     # s between discrete steps while the inputs do not change
 HYSTERESIS = 0.05        # m a robot's centre must be inside a new region before it counts as there
+HOLD_IN, HOLD_OUT = 0.25, 0.6   # m: a staying robot this close to its region's anchor holds where it is,
+                                # until pushed this far from it
 # the phases of a step that `Controller.timing` sums (seconds): checking the observation and sensing
 # regions and deadlock; the strategy's step and the monitor; each robot's route point (`waypoints`);
 # its static pieces and the regions to keep off (`navigable`); and its planner step (`planner`, of
@@ -425,6 +427,7 @@ class Controller:
         self.events: list[DeadlockEvent] = []
         self._open: dict[tuple[str, ...], DeadlockEvent] = {}   # the last event of each robot set
         self._held: tuple[Detection, float] | None = None       # the raised input and until when it stays up
+        self._holding: set[str] = set()     # staying robots that reached their anchor and hold where they are
         self.violations: list[Violation] = []
         self.time: float | None = None               # of the last observation taken
         self.outside: set[str] = set()               # robots now outside every region
@@ -753,7 +756,7 @@ class Controller:
                                                 f"stopped: outside every region of map `{self.workspace.name}`")
                 continue
             t0 = _time.perf_counter()
-            aim = self.waypoints.aim(region, target, p)
+            aim = self._hold(r.name, region, target, p, self.waypoints.aim(region, target, p))
             t1 = _time.perf_counter()
             static = self.static_pieces(planner, p, region, target)
             neighbours = [agents[n] for n in self.robots if n != r.name] + cooperative
@@ -771,6 +774,20 @@ class Controller:
             commands[r.name] = RobotCommand(cmd.velocity, region, target, aim, actions, cmd.status, cmd.reason,
                                             cmd.timing.get("total_ms", 0.0), cmd.heading)
         return commands
+
+    def _hold(self, robot: str, region: str, target: str, p: np.ndarray, aim: np.ndarray) -> np.ndarray:
+        """Where a robot steers: `aim`, except for a staying robot that came within `HOLD_IN` of its
+        region's anchor: it holds where it is (zero preferred velocity), until pushed `HOLD_OUT` from
+        it. Steering for the anchor itself, a unicycle circles it for ever."""
+        if target != region:
+            self._holding.discard(robot)
+            return aim
+        gap = float(np.linalg.norm(p - aim))
+        if robot in self._holding and gap > HOLD_OUT:
+            self._holding.discard(robot)
+        elif gap < HOLD_IN:
+            self._holding.add(robot)
+        return p.copy() if robot in self._holding else aim
 
     def static_pieces(self, planner: LocalPlanner, p: np.ndarray, region: str, target: str) -> list[np.ndarray]:
         """The static obstacles of one planning step near p: the space outside the region an agent is

@@ -253,3 +253,29 @@ def test_the_documented_loop_stops_the_robots_on_a_bad_reading(c):
         namespace["control_loop"](robot, 5.0)
     assert robot.stopped == 1
     assert np.isfinite(robot.robots["bot1"].p).all()
+
+
+def test_a_staying_humanoid_holds_a_point_instead_of_circling_its_anchor(c):
+    """bot2, a humanoid told to stay in the north east, used to circle its anchor (0.1 m/s, about
+    0.15 m round it) for as long as it stayed: 2.2 m walked over the stays of 120 s after reaching
+    it. Within `HOLD_IN` of the anchor it now holds where it is."""
+    from pathlib import Path
+
+    from rmc.runtime.controller import HOLD_IN, Controller
+    from rmc.runtime.simulator import simulate
+
+    r = simulate(Path(c.__file__).parent, seed=0, duration=120.0, obstacles=0)
+    anchors = Controller(r.package).waypoints.anchors
+    p, regions, targets = r.robots["bot2"], r.regions["bot2"], r.targets["bot2"]
+    walked, held = 0.0, 0
+    k = 0
+    while k < len(p):
+        j = k
+        while j < len(p) and regions[j] == targets[j] == regions[k]:
+            j += 1
+        close = [i for i in range(k, j) if np.linalg.norm(p[i] - anchors[regions[k]]) < HOLD_IN]
+        if close:
+            held += 1
+            walked += float(np.linalg.norm(np.diff(p[close[0]:j], axis=0), axis=1).sum())
+        k = max(j, k + 1)
+    assert held >= 1 and walked < 0.5, (held, walked)

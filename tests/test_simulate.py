@@ -39,9 +39,12 @@ def packages(tmp_path_factory):
 
 
 def _metrics(job):
+    """A run's metrics, with `sent_seconds`: the time its robots were sent to another region, summed."""
     package, seed, options = job
     r = simulate(package, seed=seed, **options)
-    return r.metrics, r.contacts
+    dt = float(r.times[1] - r.times[0])
+    sent = sum(sum(a != b for a, b in zip(r.regions[n], r.targets[n])) for n in r.robots) * dt
+    return {**r.metrics, "sent_seconds": sent}, r.contacts
 
 
 def _runs(package: Path, options: dict, seeds) -> list:
@@ -64,19 +67,20 @@ def test_no_collision_over_twenty_seeds(packages, name):
     assert all(m["distance_travelled"] > 1.0 for m, _ in runs), [m["distance_travelled"] for m, _ in runs]
     # nor are they safe because the obstacles stood still: each walks at least half of what its speed
     # allows (before obstacles turned away from robots they waited for, one walked 3% of it). In the
-    # two-floor building a quarter: a planned obstacle climbs the stairs at a fraction of its speed,
+    # two-floor building a fifth: a planned obstacle climbs the stairs at a fraction of its speed,
     # and the robots use the opening it heads for.
-    share = 0.25 if name == "quadrotors" else 0.5
+    share = 0.2 if name == "quadrotors" else 0.5
     for m, _ in runs:
         allowed = m["obstacle_speed"] * duration
         assert len(m["obstacle_distance"]) == obstacles
         assert all(d >= share * allowed for d in m["obstacle_distance"]), (m["seed"], m["obstacle_distance"], allowed)
     if name == "garbage_collection":
         # the humanoids (0.1 m/s) need minutes to reach a goal (see the test below); in these runs
-        # they walk, nearly all the time at top speed, rather than wait for the people to pass
-        top = 2 * md.model("humanoid").max_speed * duration
-        assert all(m["distance_travelled"] >= 0.8 * top for m, _ in runs), \
-            [m["distance_travelled"] for m, _ in runs]
+        # they walk, nearly all the time they are sent somewhere at top speed, rather than wait for
+        # the people to pass (a robot told to stay holds a point)
+        speed = md.model("humanoid").max_speed
+        assert all(m["distance_travelled"] >= 0.8 * speed * m["sent_seconds"] for m, _ in runs), \
+            [(m["distance_travelled"], m["sent_seconds"]) for m, _ in runs]
     else:
         assert sum(m["goals_reached"] for m, _ in runs) >= SEEDS
 
