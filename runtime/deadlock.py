@@ -8,8 +8,8 @@ move it (Eq. (4): one of the two reacts; a held robot reacts by leaving); one wh
 again (it was just reported, or it queues behind the first) blocks it as much. A stuck robot alone
 is in *singleton* deadlock (x^i, which exists only with `dynamic obstacles`). The sensor reports
 rising edges: one event per detection, after which the robots' dwell timers start again, so a robot
-that stays stuck is reported again one dwell later. At most one event per update (the environment assumption "at most one deadlock input at a
-time"); others wait for the next update.
+that stays stuck is reported again one dwell later. At most one event per update (the environment
+assumption "at most one deadlock input at a time"); others wait for the next update.
 
 >>> s = DeadlockSensor({"a": 1.0}, {"a": 0.2}, singles={"a": "a.blocked"}, pairs={})
 >>> [s.update(t, {"a": (0.0, 0.0)}, {"a": 0.0}, {"a": True}) for t in (0.0, 1.0, 2.0, 3.0)]
