@@ -230,6 +230,8 @@ def main(argv=None) -> int:
                    "integrated, dead-end wait": ["--dead-end-wait"]}
     gc_options = {"duration": 300.0 * scale, "obstacles": 2, "kind": "cooperative"}
     gc_compiled, gc_pkgs, gc_runs = experiment(gc, gc_variants, gc_options, seeds, build, args.jobs)
+    # the ceiling of the goals: the integrated package on the same seeds with no obstacle at all
+    gc_free = simulate_all([(gc_pkgs["integrated"], s, {**gc_options, "obstacles": 0}) for s in seeds], args.jobs)
     subprocess.run([sys.executable, "-m", "rmc", "explain", str(gc), "--figure", str(figures / "fig3a.png")],
                    check=True, capture_output=True)
     resolved_seed = first_seed(gc_runs["integrated"], seeds, lambda r: any(e["resolved"] for e in r["events"]),
@@ -320,12 +322,16 @@ def main(argv=None) -> int:
     w(HEADER)
     for name in gc_variants:
         w(_row(name, totals(gc_runs[name])))
+    free = totals(gc_free)
+    w(_row("integrated, no obstacles (ceiling)", free))
     t, tw, t0 = (totals(gc_runs[n]) for n in ("integrated", "integrated, dead-end wait", "no resolution"))
     w(f"\nPaper: 0 collisions, 47 of 51 deadlocks resolved, the rest on red transitions. rmc: {t['collisions']} "
       f"collisions, {t['resolved']} of {t['deadlocks']} resolved, {t['unanswered_with_input']} on red "
       f"transitions, {_ratio(t['goals'], t0['goals'])} the goals of the run without resolution; with the "
       f"dead-end wait {tw['resolved']} of {tw['deadlocks']} resolved, {tw['unanswered_with_input']} on red "
-      f"transitions, {_ratio(tw['goals'], t0['goals'])} the goals.\n")
+      f"transitions, {_ratio(tw['goals'], t0['goals'])} the goals. With no obstacle at all the robots reach "
+      f"{free['goals']} goals on the same seeds ({_ratio(free['goals'], t0['goals'])} the run without "
+      "resolution): no resolution can reach more than that ceiling.\n")
     w("Per seed (integrated):\n")
     w("| seed | collisions | min clearance | deadlocks | resolved | answered | goals |\n|---|---|---|---|---|---|---|")
     for seed, r in zip(seeds, gc_runs["integrated"]):
