@@ -219,8 +219,8 @@ def main(argv=None) -> int:
     e1 = variant("example1", build, mission_extra="dynamic obstacles\n")
     e1_options = {"duration": 120.0 * scale, "obstacles": 1, "kind": "blocker"}
     e1_compiled, e1_pkgs, e1_runs = experiment(e1, VARIANTS, e1_options, seeds, build, args.jobs)
-    stuck = first_seed(e1_runs["no resolution"], seeds, lambda r: any(not e["resolved"] for e in r["events"]),
-                       "an unresolved deadlock without resolution (Fig. 1b)", args.quick)
+    stuck = first_seed(e1_runs["no resolution"], seeds, lambda r: bool(r["events"]),
+                       "a deadlock sensed without resolution (Fig. 1b)", args.quick)
     figure([(e1_pkgs[n], stuck, e1_options, f"({c}) {n}, seed {stuck}") for c, n in zip(LETTERS, VARIANTS)],
            figures / "fig1.png")
 
@@ -301,8 +301,8 @@ def main(argv=None) -> int:
     w(COMPILE_HEADER)
     for name, s in e1_compiled.items():
         w(compile_row(name, s))
-    w(f"\n![Fig. 1](figures/fig1.png)\n\nSeed {stuck}: the first seed whose run without resolution has an "
-      "unresolved deadlock (crosses: sensed deadlocks, green resolved, red not).\n")
+    w(f"\n![Fig. 1](figures/fig1.png)\n\nSeed {stuck}: the first seed whose run without resolution has a "
+      "sensed deadlock (crosses: sensed deadlocks, green resolved, red not).\n")
 
     w("## Sect. 7.1: garbage collection with two dynamic obstacles\n")
     gi = gc_compiled["integrated"]
