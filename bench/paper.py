@@ -181,6 +181,19 @@ HEADER = ("| variant | runs | collisions | static collisions | min clearance (m)
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 
+def resolved_share(t: dict) -> str:
+    """"k of n resolved (p %)", and the share among the deadlocks whose window the run did not cut
+    short (those the run could decide), when some were cut short."""
+    def pct(a: int, b: int) -> str:
+        return f"{100 * a / b:.0f} %" if b else "-"
+
+    text = f"{t['resolved']} of {t['deadlocks']} resolved ({pct(t['resolved'], t['deadlocks'])})"
+    decided = t["deadlocks"] - t["cut_short"]
+    if t["cut_short"]:
+        text += f"; {t['resolved']} of the {decided} whose window ended within the run ({pct(t['resolved'], decided)})"
+    return text
+
+
 def _ratio(a: int, b: int) -> str:
     return f"{a / b:.1f}×" if b else f"{a} (none without)"
 
@@ -297,7 +310,8 @@ def main(argv=None) -> int:
     w(HEADER)
     for name in VARIANTS:
         w(_row(f"({LETTERS[list(VARIANTS).index(name)]}) {name}", totals(e1_runs[name])))
-    w("")
+    w("\nDeadlocks: " + "; ".join(f"({LETTERS[list(VARIANTS).index(n)]}) {resolved_share(totals(e1_runs[n]))}"
+                                for n in VARIANTS) + ".\n")
     w(COMPILE_HEADER)
     for name, s in e1_compiled.items():
         w(compile_row(name, s))
@@ -326,9 +340,9 @@ def main(argv=None) -> int:
     w(_row("integrated, no obstacles (ceiling)", free))
     t, tw, t0 = (totals(gc_runs[n]) for n in ("integrated", "integrated, dead-end wait", "no resolution"))
     w(f"\nPaper: 0 collisions, 47 of 51 deadlocks resolved, the rest on red transitions. rmc: {t['collisions']} "
-      f"collisions, {t['resolved']} of {t['deadlocks']} resolved, {t['unanswered_with_input']} on red "
+      f"collisions, {resolved_share(t)}, {t['unanswered_with_input']} on red "
       f"transitions, {_ratio(t['goals'], t0['goals'])} the goals of the run without resolution; with the "
-      f"dead-end wait {tw['resolved']} of {tw['deadlocks']} resolved, {tw['unanswered_with_input']} on red "
+      f"dead-end wait {resolved_share(tw)}, {tw['unanswered_with_input']} on red "
       f"transitions, {_ratio(tw['goals'], t0['goals'])} the goals. With no obstacle at all the robots reach "
       f"{free['goals']} goals on the same seeds ({_ratio(free['goals'], t0['goals'])} the run without "
       "resolution): no resolution can reach more than that ceiling.\n")
@@ -367,9 +381,9 @@ def main(argv=None) -> int:
           f"{s['process_seconds']} |")
     w(f"\n![Fig. 4](figures/fig4.png)\n\nSeed {q_seed}.\n")
     qt, qdt = totals(qd_runs["integrated"]), totals(qd_runs["integrated, detour"])
-    w(f"With resolution {qt['resolved']} of {qt['deadlocks']} deadlocks were resolved, {qt['answered']} answered by "
-      f"the strategy and {qt['unanswered_with_input']} on red transitions; with the detour {qdt['resolved']} of "
-      f"{qdt['deadlocks']}, {qdt['unanswered_with_input']} on red transitions. Which transitions are red is the "
+    w(f"With resolution {resolved_share(qt)}, {qt['answered']} answered by "
+      f"the strategy and {qt['unanswered_with_input']} on red transitions; with the detour {resolved_share(qdt)}, "
+      f"{qdt['unanswered_with_input']} on red transitions. Which transitions are red is the "
       "revision's choice: a blocker standing in the opening meets a quadrotor on a red transition where the "
       "mined assumptions forbid that deadlock, and the paper's run (the blocked robot takes the stairs "
       "instead) happens only where it is allowed. The mined assumptions:\n")
