@@ -64,10 +64,10 @@ def _print_diagnostics(diagnostics: Sequence[Diagnostic]) -> None:
 
 # ------------------------------------------------------------------------------------ commands
 
-def _compile(path: Path, args):
-    from .driver import compile_spec
-    from .lower import LowerOptions
-    from .passes import default_pipeline
+def _pipeline(path: Path, args):
+    """The compile pipeline of a mission with the options of the command's flags, its front end run
+    (warnings printed), and the stage cache of `--cache` (unless `--no-cache`)."""
+    from .pipeline import Options, Pipeline
 
     baseline = getattr(args, "baseline", None)
     obstacles = getattr(args, "obstacles", None)
@@ -86,12 +86,25 @@ def _compile(path: Path, args):
             raise _UsageError(f"{flag} changes how blocked robots react, which needs deadlock resolution; "
                               "drop " + ("--baseline" if baseline is not None else "--no-deadlock-resolution")
                               + f" or {flag}")
-    options = LowerOptions(deadlock_resolution=not args.no_deadlock_resolution and baseline is None)
-    compiled = compile_spec(path, options, passes=default_pipeline(baseline, obstacles or 0, dead_end_wait=wait,
-                                                                   detour=detour),
-                            allow=_allowed(args))
-    _print_diagnostics(compiled.warnings)
-    return compiled
+    options = Options(deadlock_resolution=not args.no_deadlock_resolution, baseline=baseline,
+                      baseline_obstacles=obstacles or 0, dead_end_wait=wait, detour=detour,
+                      robotics_init=getattr(args, "robotics_init", False),
+                      max_iterations=getattr(args, "max_iterations", None) or Options.max_iterations,
+                      weaken=not getattr(args, "no_weaken", False), max_states=_max_states(args),
+                      check=not getattr(args, "no_check", False),
+                      allow=tuple(getattr(args, "allow_path", None) or ()))
+    pipeline = Pipeline(path, options, cache=_cache(args))
+    _print_diagnostics(pipeline.front.warnings)
+    return pipeline
+
+
+def _cache(args):
+    """The stage cache of `--cache DIR` (default: the user's cache folder), None with `--no-cache`."""
+    if getattr(args, "no_cache", True):
+        return None
+    from .cache import Cache
+
+    return Cache(getattr(args, "cache", None), warn=lambda message: print(f"warning: {message}", file=sys.stderr))
 
 
 def _allowed(args):
@@ -139,23 +152,19 @@ def _progress(args):
     return status, (lambda message: status.update(message))
 
 
-def _revise(compiled, args, *, strategy: bool = False):
-    """Algorithm 1 on a compiled mission, with a spinner; the revision and the check fields. With
-    `strategy`, the revision's last solve extracts the strategy (`revision.synthesis.strategy`, checked
-    unless `--no-check`; its fields are in the check fields)."""
+def _revise(pipeline, args, *, strategy: bool = False):
+    """Algorithm 1 on a mission (`Pipeline.revision`), with a spinner; the revision and the check
+    fields. With `strategy`, the revision's last solve extracts the strategy (`revision.synthesis.strategy`,
+    checked unless `--no-check`; its fields are in the check fields). A revision reused from the cache
+    is said on standard error."""
     from .explain import forbidden_fields, sentence
-    from .revise import DEFAULT_MAX_ITERATIONS, RevisionInterrupted, revise
-    from .synth import MachineTooLarge
+    from .revise import RevisionInterrupted
 
     status, progress = _progress(args)
-    max_states = _max_states(args)
+    pipeline.progress = None if progress is None else (lambda _stage, message: progress(message))
     try:
-        revision = revise(compiled.spec, robotics_init=args.robotics_init,
-                          max_iterations=getattr(args, "max_iterations", None) or DEFAULT_MAX_ITERATIONS,
-                          weaken=not getattr(args, "no_weaken", False), progress=progress, describe=sentence,
-                          strategy=strategy, max_states=max_states, max_edges=10 * max_states)
-    except MachineTooLarge as big:
-        raise DiagnosticError(_too_large(big)) from None
+        revision = pipeline.revision(strategy=strategy)
+        checks = pipeline.checks(revision)
     except RevisionInterrupted as stop:
         if status is not None:
             status.stop()
@@ -167,14 +176,18 @@ def _revise(compiled, args, *, strategy: bool = False):
     finally:
         if status is not None:
             status.stop()
+    if "revise" in pipeline.reused and not args.json:
+        print(f"note: reused the revision kept in the cache `{pipeline.cache.folder}` (--no-cache revises "
+              "again)", file=sys.stderr)
     result = revision.synthesis
     fields = {"realizable": revision.realizable, "realizable_before_revision": revision.realizable_before,
               "revisions": len(revision.assumptions), "iterations": revision.iterations,
               "seconds": round(result.seconds, 6), "bdd_nodes_peak": result.bdd_nodes_peak,
-              "revision_seconds": round(revision.seconds, 6), **forbidden_fields(revision)}
+              "revision_seconds": round(revision.seconds, 6), "revision_reused": "revise" in pipeline.reused,
+              **forbidden_fields(revision)}
     if revision.problem is not None:
         fields["problem"] = revision.problem.render()
-    fields.update(_machine_fields(result, args, revision.spec, revision.mined))
+    fields.update(checks)
     return revision, fields
 
 
@@ -193,10 +206,11 @@ def _cmd_check(args) -> int:
     path = Path(args.file)
     if path.suffix == ".rmap":
         return _check_map(path, args)
-    compiled = _compile(path, args)
+    pipeline = _pipeline(path, args)
+    compiled = pipeline.front
     summary = _summary(compiled)
     if compiled.spec.motion.deadlock_inputs and not args.no_revision:
-        revision, fields = _revise(compiled, args)
+        revision, fields = _revise(pipeline, args)
         summary.update(fields)
         from .explain import sentence
 
@@ -214,8 +228,9 @@ def _cmd_explain(args) -> int:
     path = Path(args.file)
     if args.figure and Path(args.figure).suffix not in (".png", ".svg"):
         raise _UsageError(f"cannot draw `{args.figure}`: the figure is written as .png or .svg")
-    compiled = _compile(path, args)
-    revision, fields = _revise(compiled, args, strategy=bool(args.strategy))
+    pipeline = _pipeline(path, args)
+    compiled = pipeline.front
+    revision, fields = _revise(pipeline, args, strategy=bool(args.strategy))
     summary = {"mission": compiled.mission.name, "file": compiled.mission.path,
                **revision_summary(revision, compiled.spec),
                "seconds": fields["seconds"], "memory_propositions": _memory_count(compiled.spec)}
@@ -242,8 +257,8 @@ def _cmd_explain(args) -> int:
 def _build_package(args, out: Path) -> tuple[dict, Path | None]:
     """Compile, revise, extract and write the package under `out`: the summary and the project
     directory (None when no revision makes the mission realizable; the summary then has the problem)."""
-    from .codegen import PackageWriteError, automaton_of, naming_warnings, package_name, write_package
-    from .explain import revision_summary, sentence
+    from .codegen import naming_warnings
+    from .explain import revision_summary
 
     path = Path(args.file)
     if path.suffix != ".rml":
@@ -251,30 +266,20 @@ def _build_package(args, out: Path) -> tuple[dict, Path | None]:
     if getattr(args, "obstacles", None):
         raise _UsageError("--obstacles with the separation baseline models dynamic obstacles as regions the "
                           "controller cannot observe; compile the baseline without --obstacles")
-    compiled = _compile(path, args)
+    pipeline = _pipeline(path, args)
+    compiled = pipeline.front
     _print_diagnostics(naming_warnings(compiled.mission))
-    revision, fields = _revise(compiled, args, strategy=True)
+    revision, fields = _revise(pipeline, args, strategy=True)
     summary = {"mission": compiled.mission.name, "file": compiled.mission.path,
                **revision_summary(revision, compiled.spec),
-               "seconds": fields["seconds"], "memory_propositions": _memory_count(compiled.spec)}
+               "seconds": fields["seconds"], "memory_propositions": _memory_count(compiled.spec),
+               "revision_reused": fields["revision_reused"]}
     if revision.problem is not None:
         summary["_problem"] = revision.problem
         return summary, None
-    result = revision.synthesis
-    automaton = automaton_of(result.strategy, revision.spec)
-    recovery_edges = int(result.stats.get("recovery_edges", 0))
-    options = {"deadlock_resolution": not args.no_deadlock_resolution and args.baseline is None,
-               "baseline": args.baseline, "robotics_init": args.robotics_init,
-               "dead_end_wait": args.dead_end_wait, "detour": args.detour}
-    try:
-        root = write_package(out, compiled.mission, revision.spec, automaton, options=options,
-                             revisions=[sentence(a) for a in revision.assumptions],
-                             stats={"recovery_edges": recovery_edges})
-    except PackageWriteError as exc:
-        raise DiagnosticError(Diagnostic.error("E0508", str(exc))) from None
+    root, written = pipeline.package(out)
     summary.update({k: v for k, v in fields.items() if k.startswith("strategy")})
-    summary.update(package=package_name(compiled.mission.name), output=str(root),
-                   strategy_transitions=automaton.edges, recovery_edges=recovery_edges)
+    summary.update(written, output=str(root))
     return summary, root
 
 
@@ -391,7 +396,7 @@ def _load_spec(path: Path, args, *, default_reader: str | None = None):
 
     suffix = path.suffix
     if suffix == ".rml":
-        return _compile(path, args).spec
+        return _pipeline(path, args).front.spec
     if suffix not in SPEC_READERS and default_reader is not None:
         suffix = default_reader
     if suffix not in SPEC_READERS:
@@ -422,7 +427,7 @@ def _cmd_export(args) -> int:
             raise _UsageError(f"--revised revises a mission (.rml), not `{path}`")
         args.json = True     # no spinner: the spec may go to standard output
         args.robotics_init = False
-        revision, _fields = _revise(_compile(path, args), args)
+        revision, _fields = _revise(_pipeline(path, args), args)
         if revision.problem is not None:
             raise DiagnosticError([revision.problem])
         spec = revision.spec
@@ -438,6 +443,7 @@ def _cmd_export(args) -> int:
 
 def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool) -> tuple[object, dict]:
     """Solve, extract what was asked, check every extracted machine; the result and its JSON fields."""
+    from .pipeline import check_machines, too_large
     from .synth import MachineTooLarge, synthesize
 
     max_states = _max_states(args)
@@ -446,10 +452,10 @@ def _synthesize(spec, args, *, strategy: bool, counterstrategy: bool) -> tuple[o
                             counterstrategy=counterstrategy, max_states=max_states,
                             max_edges=10 * max_states)
     except MachineTooLarge as big:
-        raise DiagnosticError(_too_large(big)) from None
+        raise DiagnosticError(too_large(big)) from None
     fields = {"realizable": result.realizable, "seconds": round(result.seconds, 6),
               "bdd_nodes_peak": result.bdd_nodes_peak}
-    fields.update(_machine_fields(result, args, spec))
+    fields.update(check_machines(result, spec, enabled=not getattr(args, "no_check", False)))
     return result, fields
 
 
@@ -457,43 +463,6 @@ def _max_states(args) -> int:
     from .synth.machine import MAX_STATES
 
     return getattr(args, "max_states", None) or MAX_STATES
-
-
-def _too_large(big) -> Diagnostic:
-    return Diagnostic.error(
-        "E0803", f"{big}, so it is not written",
-        help="run without --strategy to decide realizability only; raise the limit with "
-             f"--max-states N (transitions up to 10 N; now {big.max_states:,})")
-
-
-def _machine_fields(result, args, spec, recover=()) -> dict:
-    """The sizes of a synthesis's explicit machines and the checkers' verdict on each (unless
-    `--no-check`): the plain checker on `spec` (which tolerates on a strategy's recovery edges the
-    breaking of `recover` only), and the BDD checker on the encoded spec as well where the plain one
-    left a part out for size. A machine a checker rejects is an internal error."""
-    fields: dict = {}
-    for name, machine in (("strategy", result.strategy), ("counterstrategy", result.counterstrategy)):
-        if machine is None:
-            continue
-        fields[f"{name}_states"] = len(machine)
-        if getattr(args, "no_check", False):
-            continue
-        from .synth.plaincheck import check_plain
-
-        plain = check_plain(machine, spec, tuple(recover) if machine is result.strategy else ())
-        problems, seconds = list(plain.problems), plain.seconds
-        if plain.skipped:
-            from .synth.check import check
-
-            fields.setdefault("check_skipped", []).extend(plain.skipped)
-            report = check(machine)
-            problems += [f"(BDD checker) {p}" for p in report.problems]
-            seconds += report.seconds
-        fields[f"{name}_checked"] = not problems
-        fields["check_seconds"] = round(fields.get("check_seconds", 0.0) + seconds, 6)
-        if problems:
-            raise AssertionError(f"the extracted {name} fails the independent checker: " + "; ".join(problems[:5]))
-    return fields
 
 
 def _write_machine(machine, target: str, original) -> None:
@@ -722,6 +691,10 @@ def _mission_options(p: argparse.ArgumentParser, obstacles: bool = True) -> None
                    help="a robot that backs off from a deadlock into a region with another exit leaves by "
                         "that exit instead of retrying the door it was blocked at; see docs/deadlock.md")
     _allow_option(p)
+    p.add_argument("--cache", metavar="DIR",
+                   help="keep revisions in DIR and reuse them when the spec and options match (default: "
+                        "$RMC_CACHE_DIR, else the user's cache folder, e.g. ~/.cache/rmc)")
+    p.add_argument("--no-cache", action="store_true", help="revise again, neither reading nor writing the cache")
     p.add_argument("--baseline", choices=BASELINES,
                    help="build the baseline of Fig. 1a instead: no local planner, agents never share a region")
     if obstacles:

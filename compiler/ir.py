@@ -1,4 +1,4 @@
-"""The GR(1) intermediate representation (docs/architecture.md, "The IR"; Definition 1 of the paper).
+"""The GR(1) intermediate representation (docs/design.md, "The IR"; Definition 1 of the paper).
 
 A `Spec` holds finite-domain variables, each owned by the environment (inputs X) or the system
 (outputs Y), and six tuples of formulas: env init, env safety, env liveness, sys init, sys safety,

@@ -1,4 +1,4 @@
-"""Lowering: a checked RML mission (syntax tree + workspace) to the GR(1) IR (docs/architecture.md,
+"""Lowering: a checked RML mission (syntax tree + workspace) to the GR(1) IR (docs/design.md,
 docs/language.md).
 
 Names of the variables it declares (the printers and later passes rely on them):

@@ -596,8 +596,6 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
     fresh manager (`Revision.synthesis`); with `strategy` that solve also extracts the strategy, with
     recovery from the mined assumptions (`synthesize(..., strategy=True, recover=...)`, which raises
     `MachineTooLarge` beyond `max_states` or `max_edges`)."""
-    from .synth import synthesize
-
     t0 = time.perf_counter()
     say = progress or (lambda _msg: None)
     game = _Game(spec, robotics_init)
@@ -659,14 +657,9 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
         measure = forbidden(game, kept) if solution.realizable else None
     except KeyboardInterrupt:
         raise RevisionInterrupted(iterations, tuple(kept)) from None
-    certificate = _Certificate(spec, kept) if kept else None
-    final = _with_assumptions(spec, kept, describe)
-    if strategy:
-        say("extracting the strategy")
-    result = synthesize(final, robotics_init=robotics_init, strategy=strategy, max_states=max_states,
-                        max_edges=max_edges, recover=_mined(final))
-    if certificate is not None:
-        verdict = certificate.verdict()
+    final, result, verdict = _conclude(spec, kept, describe, say, robotics_init=robotics_init, strategy=strategy,
+                                       max_states=max_states, max_edges=max_edges)
+    if verdict is not None:
         if verdict.undecided:
             # z3 gave up (hundreds of assumptions, as an iteration bound can leave): the game's
             # answer, exact over the same relation, stands alone
@@ -676,6 +669,44 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
     assert result.realizable == solution.realizable or problem is not None, "one game, one answer"
     return Revision(final, realizable_before, result.realizable, iterations, tuple(kept), tuple(rejected),
                     tuple(pruned), result, problem, time.perf_counter() - t0, measure)
+
+
+def _conclude(spec: Spec, kept, describe, say: Progress, **solve):
+    """The revised spec solved once more in a fresh manager (extracting the strategy with recovery
+    when `solve["strategy"]`), beside z3's certificate of `kept` in a thread: (revised spec, its
+    `Synthesis`, z3's verdict or None when nothing was kept)."""
+    from .synth import synthesize
+
+    certificate = _Certificate(spec, list(kept)) if kept else None
+    final = _with_assumptions(spec, kept, describe)
+    if solve.get("strategy"):
+        say("extracting the strategy")
+    result = synthesize(final, recover=_mined(final), **solve)
+    return final, result, None if certificate is None else certificate.verdict()
+
+
+class StaleRevision(Exception):
+    """A recorded revision that does not hold for the spec it is replayed on (`replay`)."""
+
+
+def replay(spec: Spec, kept: tuple[Assumption, ...], *, realizable_before: bool, iterations: int,
+           rejected=(), pruned=(), forbidden_measure: Forbidden | None = None, robotics_init: bool = False,
+           progress: Progress | None = None, describe: Callable[[Assumption], str] | None = None,
+           strategy: bool = False, max_states: int = MAX_STATES, max_edges: int = MAX_EDGES) -> Revision:
+    """A revision recorded earlier (a cache entry, `compiler.cache`) applied to `spec` without mining:
+    the revised spec is solved once more, as at the end of `revise`, and the record is trusted only as
+    far as that goes. Raises `StaleRevision` when the revised spec is unrealizable or z3 finds the
+    assumptions stop the environment."""
+    t0 = time.perf_counter()
+    say = progress or (lambda _msg: None)
+    final, result, verdict = _conclude(spec, kept, describe, say, robotics_init=robotics_init, strategy=strategy,
+                                       max_states=max_states, max_edges=max_edges)
+    if not result.realizable:
+        raise StaleRevision("the recorded assumptions do not make the mission realizable")
+    if verdict is not None and not verdict.undecided and not verdict.ok:
+        raise StaleRevision(f"the recorded assumptions stop the environment: {verdict.reason}")
+    return Revision(final, realizable_before, True, iterations, tuple(kept), tuple(rejected), tuple(pruned),
+                    result, None, time.perf_counter() - t0, forbidden_measure)
 
 
 # ------------------------------------------------------------------------------------ diagnosis

@@ -6,6 +6,7 @@ import difflib
 import importlib.util
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -14,6 +15,15 @@ REPO = Path(__file__).resolve().parent.parent
 EXAMPLES = REPO / "examples"
 GOLDEN = Path(__file__).resolve().parent / "golden"
 SHARED = Path(os.environ.get("RMC_SHARED", REPO.parent / "shared"))
+
+# rmc's stage cache (`compiler.cache`) never touches the user's cache folder from tests: fixtures wider
+# than a test share one folder of this run, and every test gets an empty one of its own
+os.environ["RMC_CACHE_DIR"] = tempfile.mkdtemp(prefix="rmc-test-cache-")
+
+
+@pytest.fixture(autouse=True)
+def _empty_stage_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("RMC_CACHE_DIR", str(tmp_path_factory.mktemp("rmc-cache")))
 
 
 def bench_script(name: str):

@@ -1,4 +1,4 @@
-"""Spec-to-spec passes and the pipeline that runs them (docs/architecture.md, "Passes").
+"""Spec-to-spec passes and the pipeline that runs them (docs/design.md, "Passes").
 
 A pass is a frozen dataclass whose fields are its options and whose `name` is its kebab-case CLI name.
 `apply(spec) -> (spec', inverse)`: `inverse` translates valuations of the new spec's variables back to
