@@ -27,7 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .encoding import encode_expr, encode_spec
-from .ir import And, Const, Expr, Iff, Implies, Next, Not, Or, Spec, Var
+from .ir import And, Const, Expr, Iff, Implies, Next, Not, Or, Spec, Var, fold
 
 
 @dataclass(frozen=True)
@@ -39,27 +39,28 @@ class Verdict:
 
 
 def _translate(expr: Expr, current: dict, following: dict, z3, ctx):
-    def go(e: Expr, primed: bool):
+    """A Boolean expression over bits as a z3 term (`ir.fold`: shared sub-expressions translated once)."""
+    def visit(e: Expr, primed: bool, k: list):
         if isinstance(e, Const):
             return z3.BoolVal(e.value, ctx)
         if isinstance(e, Var):
             return (following if primed else current)[e.name]
-        if isinstance(e, Not):
-            return z3.Not(go(e.arg, primed), ctx)
-        if isinstance(e, And):
-            return z3.And([go(a, primed) for a in e.args]) if e.args else z3.BoolVal(True, ctx)
-        if isinstance(e, Or):
-            return z3.Or([go(a, primed) for a in e.args]) if e.args else z3.BoolVal(False, ctx)
-        if isinstance(e, Implies):
-            return z3.Implies(go(e.lhs, primed), go(e.rhs, primed), ctx)
-        if isinstance(e, Iff):
-            return go(e.lhs, primed) == go(e.rhs, primed)
         if isinstance(e, Next):
             assert not primed, "next nested twice"
-            return go(e.arg, True)
+            return k[0]
+        if isinstance(e, Not):
+            return z3.Not(k[0], ctx)
+        if isinstance(e, And):
+            return z3.And(k) if k else z3.BoolVal(True, ctx)
+        if isinstance(e, Or):
+            return z3.Or(k) if k else z3.BoolVal(False, ctx)
+        if isinstance(e, Implies):
+            return z3.Implies(k[0], k[1], ctx)
+        if isinstance(e, Iff):
+            return k[0] == k[1]
         raise AssertionError(f"not a Boolean expression: {e!r}")
 
-    return go(expr, False)
+    return fold(expr, visit)
 
 
 def keeps_environment_moving(spec: Spec, candidate: Expr, timeout_ms: int = 60_000) -> Verdict:

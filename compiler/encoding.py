@@ -26,7 +26,7 @@ from typing import Callable, Mapping
 
 from .diagnostics import Diagnostic, DiagnosticError
 from .ir import (ENV, TRUE, And, Const, Eq, Expr, Formula, Iff, Implies, Next, Not, Or,
-                 Provenance, Spec, Var, Variable)
+                 Provenance, Spec, Var, Variable, fold)
 
 ORIGIN = "encoding"
 
@@ -75,27 +75,14 @@ def _flat(kind: type, first: Expr, rest: Expr) -> Expr:
 
 
 def map_leaves(expr: Expr, leaf: Callable[[Expr], Expr]) -> Expr:
-    """Rebuild `expr` with each Const/Var/Eq replaced by `leaf(node)`.
-
-    Iterative, and sub-expressions shared by identity stay shared (formulas read from slugsin
-    memory `$`/`?` are DAGs whose tree expansion can be exponential).
-    """
-    memo: dict[int, Expr] = {}
-    stack: list[tuple[Expr, bool]] = [(expr, False)]
-    while stack:
-        node, ready = stack.pop()
-        key = id(node)
-        if key in memo:
-            continue
-        kids = node.children()
+    """Rebuild `expr` with each Const/Var/Eq replaced by `leaf(node)` (`ir.fold`: sub-expressions
+    shared by identity stay shared)."""
+    def visit(node: Expr, _primed: bool, kids: list[Expr]) -> Expr:
         if not kids and not isinstance(node, (And, Or)):
-            memo[key] = leaf(node)
-        elif not ready:
-            stack.append((node, True))
-            stack.extend((c, False) for c in reversed(kids) if id(c) not in memo)
-        else:
-            memo[key] = _REBUILD[type(node)](node, [memo[id(c)] for c in kids])
-    return memo[id(expr)]
+            return leaf(node)
+        return _REBUILD[type(node)](node, kids)
+
+    return fold(expr, visit)
 
 
 _REBUILD: dict[type, Callable[[Expr, list[Expr]], Expr]] = {

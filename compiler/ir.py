@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Iterable, Iterator, Mapping
+from typing import Callable, Iterable, Iterator, Mapping, TypeVar
 
 from .diagnostics import Span
 
@@ -235,28 +235,59 @@ def occurrences(e: Expr) -> set[tuple[str, bool]]:
     return found
 
 
+R = TypeVar("R")
+
+
+def fold(root: Expr, visit: Callable[[Expr, bool, list], R], memo: dict[tuple[int, bool], R] | None = None) -> R:
+    """The one traversal of the IR: a post-order fold, iterative (generated formulas are wide, formulas
+    read from files deep) and memoized by (node identity, under `Next`), so a sub-expression shared by
+    identity is visited once per context (formulas read from slugsin are DAGs whose tree expansion can
+    be exponential). `visit(node, primed, results)` gets the results of the node's children in order;
+    a `Next`'s child is folded with `primed=True` (a `Next` visited with `primed` is nested in another,
+    which only the visitor can call an error). A `memo` kept
+    across calls must come with the nodes kept alive (identities are only unique while they live)."""
+    memo = {} if memo is None else memo
+    stack: list[tuple[Expr, bool, bool]] = [(root, False, False)]
+    while stack:
+        node, primed, ready = stack.pop()
+        key = (id(node), primed)
+        if key in memo:
+            continue
+        inner = primed or isinstance(node, Next)
+        kids = node.children()
+        if not ready and kids:
+            stack.append((node, primed, True))
+            stack.extend((c, inner, False) for c in reversed(kids) if (id(c), inner) not in memo)
+            continue
+        memo[key] = visit(node, primed, [memo[(id(c), inner)] for c in kids])
+    return memo[(id(root), False)]
+
+
 def evaluate(e: Expr, current: Mapping[str, object], following: Mapping[str, object] | None = None) -> bool:
     """Truth value under a valuation (Boolean vars map to bool, enums to a value name)."""
-    if isinstance(e, Const):
-        return e.value
-    if isinstance(e, Var):
-        return bool(current[e.name])
-    if isinstance(e, Eq):
-        return current[e.name] == e.value
-    if isinstance(e, Next):
-        assert following is not None, "Next needs the following state"
-        return evaluate(e.arg, following, None)
-    if isinstance(e, Not):
-        return not evaluate(e.arg, current, following)
-    if isinstance(e, And):
-        return all(evaluate(a, current, following) for a in e.args)
-    if isinstance(e, Or):
-        return any(evaluate(a, current, following) for a in e.args)
-    if isinstance(e, Implies):
-        return (not evaluate(e.lhs, current, following)) or evaluate(e.rhs, current, following)
-    if isinstance(e, Iff):
-        return evaluate(e.lhs, current, following) == evaluate(e.rhs, current, following)
-    raise AssertionError(f"unknown expression node {e!r}")
+    def visit(node: Expr, primed: bool, k: list[bool]) -> bool:
+        if isinstance(node, Const):
+            return node.value
+        if isinstance(node, (Var, Eq)):
+            assert following is not None or not primed, "Next needs the following state"
+            value = (following if primed else current)[node.name]
+            return bool(value) if isinstance(node, Var) else value == node.value
+        assert not (primed and isinstance(node, Next)), "`next` nested twice"
+        logic = _LOGIC.get(type(node))
+        assert logic is not None, f"unknown expression node {node!r}"
+        return logic(k)
+
+    return fold(e, visit)
+
+
+_LOGIC: dict[type, Callable[[list[bool]], bool]] = {
+    Next: lambda k: k[0],
+    Not: lambda k: not k[0],
+    And: all,
+    Or: any,
+    Implies: lambda k: (not k[0]) or k[1],
+    Iff: lambda k: k[0] == k[1],
+}
 
 
 # ------------------------------------------------------------------------------------ formulas, spec

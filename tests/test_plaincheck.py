@@ -195,10 +195,8 @@ def test_a_counterstrategy_move_the_assumptions_forbid_is_caught(counter):
     assert f"the move of node {k} breaks the environment's assumptions" in report.problems
 
 
-def test_the_command_line_adds_the_bdd_checker_where_the_plain_one_leaves_a_part_out(monkeypatch):
-    from types import SimpleNamespace
-
-    from rmc.compiler import cli
+def test_the_pipeline_adds_the_bdd_checker_where_the_plain_one_leaves_a_part_out(monkeypatch):
+    from rmc.compiler.pipeline import check_machines
     from rmc.compiler.synth import check as bdd_check
     from rmc.compiler.synth import plaincheck
 
@@ -207,11 +205,12 @@ def test_the_command_line_adds_the_bdd_checker_where_the_plain_one_leaves_a_part
     calls = []
     real = bdd_check.check
     monkeypatch.setattr(bdd_check, "check", lambda m: calls.append(m) or real(m))
-    fields = cli._machine_fields(result, SimpleNamespace(no_check=False), spec)
+    fields = check_machines(result, spec)
     assert fields["strategy_checked"] and "check_skipped" not in fields and not calls
     monkeypatch.setattr(plaincheck, "MAX_GRID", 1)
-    fields = cli._machine_fields(result, SimpleNamespace(no_check=False), spec)
+    fields = check_machines(result, spec)
     assert fields["strategy_checked"] and fields["check_skipped"] and calls == [result.strategy]
+    assert check_machines(result, spec, enabled=False) == {"strategy_states": len(result.strategy)}
 
 
 def test_rows_are_told_apart_beyond_sixty_four_bits():

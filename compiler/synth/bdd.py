@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 from .cudd import cudd as _cudd
 
-from ..ir import (ENV, SYS, And, Const, Expr, Iff, Implies, Next, Not, Or, Spec, Var)
+from ..ir import (ENV, SYS, And, Const, Expr, Iff, Implies, Next, Not, Or, Spec, Var, fold)
 
 Function = _cudd.Function
 
@@ -245,7 +245,8 @@ def _schedule(bdd: _cudd.BDD, clusters: list[Function], quantified: set[str]
 
 
 class _Translator:
-    """IR expressions to BDDs, iteratively, memoized by node identity (slugsin formulas are DAGs)."""
+    """IR expressions to BDDs (`ir.fold`: iterative, memoized by node identity across calls; slugsin
+    formulas are DAGs)."""
 
     def __init__(self, bdd: _cudd.BDD, names: dict[str, tuple[str, str]]):
         self.bdd = bdd
@@ -260,48 +261,28 @@ class _Translator:
         return u
 
     def expr(self, root: Expr) -> Function:
-        memo = self.memo
         self.keep.append(root)
-        stack: list[tuple[Expr, bool, bool]] = [(root, False, False)]
-        while stack:
-            node, primed, ready = stack.pop()
-            key = (id(node), primed)
-            if key in memo:
-                continue
-            if isinstance(node, Var):
-                memo[key] = self.bdd.var(self.names[node.name][1 if primed else 0])
-                continue
-            if isinstance(node, Const):
-                memo[key] = self.bdd.true if node.value else self.bdd.false
-                continue
-            if isinstance(node, Next):
-                assert not primed, "`next` nested twice"
-                inner = (id(node.arg), True)
-                if inner in memo:
-                    memo[key] = memo[inner]
-                else:
-                    stack.append((node, primed, True))
-                    stack.append((node.arg, True, False))
-                continue
-            kids = node.children()
-            if not ready:
-                stack.append((node, primed, True))
-                stack.extend((c, primed, False) for c in kids if (id(c), primed) not in memo)
-                continue
-            vals = [memo[(id(c), primed)] for c in kids]
-            if isinstance(node, Not):
-                memo[key] = ~vals[0]
-            elif isinstance(node, And):
-                memo[key] = _fold(vals, True)
-            elif isinstance(node, Or):
-                memo[key] = _fold(vals, False)
-            elif isinstance(node, Implies):
-                memo[key] = ~vals[0] | vals[1]
-            elif isinstance(node, Iff):
-                memo[key] = vals[0].equiv(vals[1])
-            else:
-                raise AssertionError(f"unexpected node {node!r} (Eq must be encoded first)")
-        return memo[(id(root), False)]
+        return fold(root, self._visit, self.memo)
+
+    def _visit(self, node: Expr, primed: bool, vals: list[Function]) -> Function:
+        if isinstance(node, Var):
+            return self.bdd.var(self.names[node.name][1 if primed else 0])
+        if isinstance(node, Const):
+            return self.bdd.true if node.value else self.bdd.false
+        if isinstance(node, Next):
+            assert not primed, "`next` nested twice"
+            return vals[0]
+        if isinstance(node, Not):
+            return ~vals[0]
+        if isinstance(node, And):
+            return _fold(vals, True) if vals else self.bdd.true
+        if isinstance(node, Or):
+            return _fold(vals, False) if vals else self.bdd.false
+        if isinstance(node, Implies):
+            return ~vals[0] | vals[1]
+        if isinstance(node, Iff):
+            return vals[0].equiv(vals[1])
+        raise AssertionError(f"unexpected node {node!r} (Eq must be encoded first)")
 
 
 def _fold(vals: list[Function], conjunction: bool) -> Function:
