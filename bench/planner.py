@@ -29,7 +29,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))   # run from a checkout without installing
 
 from rmc.compiler.diagnostics import Reporter  # noqa: E402
-from rmc.compiler.maps import load_workspace  # noqa: E402
+from rmc.compiler.frontend.maps import load_workspace  # noqa: E402
 from rmc.runtime import agents as ag, iris, models as md, qp  # noqa: E402
 from rmc.runtime.geometry import Box, bounding_box, vertices  # noqa: E402
 from rmc.runtime.navigable import Blocked  # noqa: E402

@@ -46,8 +46,8 @@ def counts(spec) -> dict:
 def measure_ours(mission: str | Path = MISSION, decide: bool = True) -> dict:
     """rmc's encoding of the mission: its counts and, with `decide`, its realizability before and after
     revision (None without)."""
-    from rmc.compiler.driver import compile_spec
-    from rmc.compiler.revise import revise
+    from rmc.compiler.frontend.driver import compile_spec
+    from rmc.compiler.revision.revise import revise
 
     t0 = time.perf_counter()
     ours = compile_spec(mission)
@@ -63,8 +63,8 @@ def measure_ours(mission: str | Path = MISSION, decide: bool = True) -> dict:
 
 def measure_baseline(k: int, mission: str | Path = MISSION, decide: bool = True) -> dict:
     """The separation baseline with k obstacles: its counts and, with `decide`, its realizability."""
-    from rmc.compiler.driver import compile_spec
-    from rmc.compiler.lower import LowerOptions
+    from rmc.compiler.frontend.driver import compile_spec
+    from rmc.compiler.frontend.lower import LowerOptions
     from rmc.compiler.passes import default_pipeline
     from rmc.compiler.synth import synthesize
 

@@ -57,9 +57,9 @@ def _variant(name: str, build: Path) -> Path:
 def measure(path: str | Path, *, dead_end_wait: bool = False, detour: bool = False) -> dict:
     """Revise one mission (the repository's copy of `rmc` on the path), with Eq. (2)'s rule, the
     dead-end wait or the detour."""
-    from rmc.compiler.driver import compile_spec
+    from rmc.compiler.frontend.driver import compile_spec
     from rmc.compiler.passes import default_pipeline
-    from rmc.compiler.revise import NEVER, revise
+    from rmc.compiler.revision.revise import NEVER, revise
 
     passes = default_pipeline(dead_end_wait=dead_end_wait, detour=detour)
     revision = revise(compile_spec(REPO / path, passes=passes).spec)

@@ -74,7 +74,7 @@ def steps(duration: float) -> int:
 
 def robots(example: str) -> int:
     """The number of robots of an example's mission (read by rmc's front end)."""
-    from rmc.compiler.driver import load_mission
+    from rmc.compiler.frontend.driver import load_mission
 
     return len(load_mission(EXAMPLES / example / f"{example}.rml").robots)
 

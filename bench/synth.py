@@ -141,7 +141,7 @@ def run_slugs(case: Case, slugs: str, strategy: bool, timeout: float) -> dict:
 def measure_in_process(case: Case) -> dict:
     """What `run_rmc` reports of a corpus file (realizability, no machine), solved in this process by
     the same reader and solver as `rmc synth`; `wall` is the time of reading and solving."""
-    from rmc.compiler.parser.slugsin import read_slugsin_file
+    from rmc.compiler.frontend.parser.slugsin import read_slugsin_file
     from rmc.compiler.synth import synthesize
 
     start = time.perf_counter()

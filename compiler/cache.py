@@ -22,7 +22,7 @@ from typing import Callable
 
 from .. import __version__
 from .ir import Spec
-from .revise import Assumption, Forbidden, MotionState, Revision
+from .revision.revise import Assumption, Forbidden, MotionState, Revision
 
 FORMAT = "rmc-cache"
 VERSION = 1

@@ -109,7 +109,7 @@ def _cache(args):
 
 def _allowed(args):
     """The folders `--allow-path` opens to `use map` and `mesh` beyond the files' own folders."""
-    from .sources import Folders
+    from .frontend.sources import Folders
 
     return Folders.of(getattr(args, "allow_path", None) or ())
 
@@ -157,8 +157,8 @@ def _revise(pipeline, args, *, strategy: bool = False):
     fields. With `strategy`, the revision's last solve extracts the strategy (`revision.synthesis.strategy`,
     checked unless `--no-check`; its fields are in the check fields). A revision reused from the cache
     is said on standard error."""
-    from .explain import forbidden_fields, sentence
-    from .revise import RevisionInterrupted
+    from .revision.explain import forbidden_fields, sentence
+    from .revision.revise import RevisionInterrupted
 
     status, progress = _progress(args)
     pipeline.progress = None if progress is None else (lambda _stage, message: progress(message))
@@ -212,7 +212,7 @@ def _cmd_check(args) -> int:
     if compiled.spec.motion.deadlock_inputs and not args.no_revision:
         revision, fields = _revise(pipeline, args)
         summary.update(fields)
-        from .explain import sentence
+        from .revision.explain import sentence
 
         summary["revision_sentences"] = [sentence(a) for a in revision.assumptions]
     else:
@@ -223,7 +223,7 @@ def _cmd_check(args) -> int:
 
 def _cmd_explain(args) -> int:
     from . import report
-    from .explain import revision_summary
+    from .revision.explain import revision_summary
 
     path = Path(args.file)
     if args.figure and Path(args.figure).suffix not in (".png", ".svg"):
@@ -240,7 +240,7 @@ def _cmd_explain(args) -> int:
         summary.update({k: v for k, v in fields.items() if k.startswith("strategy")})
         summary["recovery_edges"] = result.stats["recovery_edges"]
     if args.figure:
-        from .figure import draw_revisions
+        from .revision.figure import draw_revisions
 
         try:
             draw_revisions(compiled.mission.workspace, revision, compiled.spec, args.figure)
@@ -257,8 +257,8 @@ def _cmd_explain(args) -> int:
 def _build_package(args, out: Path) -> tuple[dict, Path | None]:
     """Compile, revise, extract and write the package under `out`: the summary and the project
     directory (None when no revision makes the mission realizable; the summary then has the problem)."""
-    from .codegen import naming_warnings
-    from .explain import revision_summary
+    from .backend.codegen import naming_warnings
+    from .revision.explain import revision_summary
 
     path = Path(args.file)
     if path.suffix != ".rml":
@@ -344,7 +344,7 @@ def _memory_count(spec) -> int:
 def _check_map(path: Path, args) -> int:
     from . import report
     from .diagnostics import Reporter
-    from .maps import load_workspace
+    from .frontend.maps import load_workspace
 
     reporter = Reporter()
     ws = load_workspace(path, reporter, allow=_allowed(args))
@@ -392,7 +392,7 @@ def _load_spec(path: Path, args, *, default_reader: str | None = None):
 
     With `default_reader`, files of other extensions are read in that format (slugs corpora use .txt).
     """
-    from .sources import read_source
+    from .frontend.sources import read_source
 
     suffix = path.suffix
     if suffix == ".rml":
@@ -407,7 +407,7 @@ def _load_spec(path: Path, args, *, default_reader: str | None = None):
 
 
 # spec readers by extension: (module under rmc.compiler, function), imported only when used
-SPEC_READERS = {".slugsin": ("parser.slugsin", "read_slugsin"), ".ltl": ("parser.ltl", "read_ltl"),
+SPEC_READERS = {".slugsin": ("frontend.parser.slugsin", "read_slugsin"), ".ltl": ("frontend.parser.ltl", "read_ltl"),
                 ".json": ("printers.json", "read_json")}
 
 
@@ -501,9 +501,9 @@ def _cmd_synth(args) -> int:
 
 
 def _cmd_fmt(args) -> int:
-    from .format import format_map, format_mission
-    from .parser import parse_map, parse_mission
-    from .sources import read_source
+    from .frontend.format import format_map, format_mission
+    from .frontend.parser import parse_map, parse_mission
+    from .frontend.sources import read_source
 
     status = EXIT_OK
     for name in args.files:

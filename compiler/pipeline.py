@@ -22,10 +22,10 @@ from typing import Callable
 
 from .cache import Cache, Record, revision_key
 from .diagnostics import Diagnostic, DiagnosticError
-from .driver import Compiled, compile_spec
-from .lower import LowerOptions
+from .frontend.driver import Compiled, compile_spec
+from .frontend.lower import LowerOptions
 from .passes import BASELINES, default_pipeline
-from .revise import DEFAULT_MAX_ITERATIONS, Revision, StaleRevision, replay, revise
+from .revision.revise import DEFAULT_MAX_ITERATIONS, Revision, StaleRevision, replay, revise
 from .synth.machine import MAX_STATES
 
 Progress = Callable[[str, str], None]      # (stage, message)
@@ -167,7 +167,7 @@ class Pipeline:
     def front(self) -> Compiled:
         """The mission read, lowered and run through the passes."""
         if self._front is None:
-            from .sources import Folders
+            from .frontend.sources import Folders
 
             t0 = time.perf_counter()
             o = self.options
@@ -185,7 +185,7 @@ class Pipeline:
         held = self._revision
         if held is not None and (not strategy or held.synthesis.strategy is not None or held.problem is not None):
             return held
-        from .explain import sentence
+        from .revision.explain import sentence
         from .synth import MachineTooLarge
 
         spec = self.front.spec
@@ -242,8 +242,8 @@ class Pipeline:
     def package(self, out: str | Path) -> tuple[Path | None, dict]:
         """The package written under `out` (None when no revision makes the mission realizable) and its
         figures: `package` (import name), `strategy_transitions`, `recovery_edges`."""
-        from .codegen import PackageWriteError, automaton_of, package_name, write_package
-        from .explain import sentence
+        from .backend.codegen import PackageWriteError, automaton_of, package_name, write_package
+        from .revision.explain import sentence
 
         revision = self.revision(strategy=True)
         if revision.problem is not None:

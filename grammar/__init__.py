@@ -1,1 +1,1 @@
-"""Grammar files of RML (package data, loaded by rmc.compiler.parser)."""
+"""Grammar files of RML (package data, loaded by rmc.compiler.frontend.parser)."""

@@ -1,6 +1,6 @@
 """A checked map: named regions and static obstacles, the boundary, and the region adjacency graph.
 
-Built by `rmc.compiler.maps.build_workspace` from a `.rmap` file, carried as JSON by a generated
+Built by `rmc.compiler.frontend.maps.build_workspace` from a `.rmap` file, carried as JSON by a generated
 controller package, and read by the executor and local planner (docs/controller.md).
 
 >>> box = geometry.Box

@@ -601,7 +601,7 @@ BENCHMARKS = [("slugs/converted/water_reservoir.slugsin", False),
 @pytest.mark.parametrize("path,robotics", BENCHMARKS)
 def test_synthesized_benchmarks_pass(shared, path, robotics):
     synthesize = _synthesize()
-    from rmc.compiler.parser.slugsin import read_slugsin
+    from rmc.compiler.frontend.parser.slugsin import read_slugsin
     file = shared / "benchmarks" / path
     spec = read_slugsin(file.read_text(), file.name)
     result = synthesize(spec, robotics_init=robotics, strategy=True, counterstrategy=True)

@@ -8,8 +8,8 @@ import pytest
 
 from rmc.compiler import cli
 from rmc.compiler.cli import main
-from rmc.compiler.driver import compile_spec
-from rmc.compiler.sources import read_source
+from rmc.compiler.frontend.driver import compile_spec
+from rmc.compiler.frontend.sources import read_source
 from conftest import EXAMPLES, REPO
 
 # Relative to the repository root, so that file names in outputs are the same on every checkout.

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from rmc.compiler.cli import main
-from rmc.compiler.codegen import RUNTIME_REQUIREMENTS
+from rmc.compiler.backend.codegen import RUNTIME_REQUIREMENTS
 from rmc.runtime.integrity import RUNTIME, RUNTIME_FILES, verify
 from conftest import EXAMPLES, REPO
 

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from rmc.compiler.codegen import automaton_of
-from rmc.compiler.driver import compile_spec
+from rmc.compiler.backend.codegen import automaton_of
+from rmc.compiler.frontend.driver import compile_spec
 from rmc.compiler.encoding import decode_valuation
 from rmc.compiler.diagnostics import Reporter
-from rmc.compiler.maps import load_workspace as _load
+from rmc.compiler.frontend.maps import load_workspace as _load
 from rmc.compiler.printers.json import expr_to_json
 from rmc.compiler.synth import synthesize
 from rmc.runtime.automaton import Automaton, Variable

@@ -9,12 +9,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rmc.compiler import ast
+from rmc.compiler.frontend import ast
 from rmc.compiler.diagnostics import Source
-from rmc.compiler.format import format_cond, format_ltl, format_map, format_mission, format_number
-from rmc.compiler.parser import parse_map, parse_mission
-from rmc.compiler.parser.forms import MISSION_FORMS
-from rmc.compiler.parser.limits import MAX_NUMBER
+from rmc.compiler.frontend.format import format_cond, format_ltl, format_map, format_mission, format_number
+from rmc.compiler.frontend.parser import parse_map, parse_mission
+from rmc.compiler.frontend.parser.forms import MISSION_FORMS
+from rmc.compiler.frontend.parser.limits import MAX_NUMBER
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
 FORMAT_CASES = sorted(p.name for p in (GOLDEN / "format").iterdir()

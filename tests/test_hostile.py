@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from rmc.compiler.cli import MAX_ERRORS_SHOWN, main
-from rmc.compiler.sources import MAX_TEXT_BYTES
+from rmc.compiler.frontend.sources import MAX_TEXT_BYTES
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLE1 = REPO / "examples" / "example1"

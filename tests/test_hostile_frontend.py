@@ -15,10 +15,11 @@ from pathlib import Path
 
 import pytest
 
-from rmc.compiler import ir, maps
+from rmc.compiler import ir
 from rmc.compiler.cli import main
-from rmc.compiler.parser.limits import (MAX_NAME, MAX_NUMBER, MAX_POINTS, MAX_REGIONS, MAX_ROBOTS,
-                                        MAX_SENSORS)
+from rmc.compiler.frontend import maps
+from rmc.compiler.frontend.parser.limits import (MAX_NAME, MAX_NUMBER, MAX_POINTS, MAX_REGIONS, MAX_ROBOTS,
+                                                 MAX_SENSORS)
 
 STRIP = """map strip
 region a box (0, 0) (4, 4)
@@ -323,7 +324,7 @@ def test_a_small_robot_fits_where_a_large_one_does_not(capsys, tmp_path):
 
 
 def test_the_margin_is_the_planners():
-    from rmc.compiler.lower import LowerOptions
+    from rmc.compiler.frontend.lower import LowerOptions
     from rmc.runtime.planner import Settings
 
     assert LowerOptions().planner_margin == Settings().epsilon

@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rmc.compiler import codegen
+from rmc.compiler.backend import codegen
 from rmc.compiler.cli import main
-from rmc.compiler.codegen import PackageWriteError, automaton_of, naming_warnings, write_package
-from rmc.compiler.driver import compile_spec
+from rmc.compiler.backend.codegen import PackageWriteError, automaton_of, naming_warnings, write_package
+from rmc.compiler.frontend.driver import compile_spec
 from rmc.compiler.synth import synthesize
 from rmc.runtime import models as md
 from rmc.runtime.controller import ControllerError, Package

@@ -63,7 +63,7 @@ def test_the_bdd_and_z3_translations_agree_with_evaluation_on_a_shared_formula()
 
     import z3
 
-    from rmc.compiler.consistency import _translate
+    from rmc.compiler.revision.consistency import _translate
     from rmc.compiler.synth.bdd import _Translator
     from rmc.compiler.synth.cudd import cudd
 

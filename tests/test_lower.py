@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 
 from rmc.compiler.diagnostics import DiagnosticError
-from rmc.compiler.driver import load_mission
+from rmc.compiler.frontend.driver import load_mission
 from rmc.compiler.ir import ENV, SYS, validate
-from rmc.compiler.lower import LowerOptions
+from rmc.compiler.frontend.lower import LowerOptions
 from rmc.compiler.printers.user import to_user
 
 MAP = """\

@@ -1,4 +1,4 @@
-"""The map builder (rmc.compiler.maps): workspaces of the test maps and every map diagnostic."""
+"""The map builder (rmc.compiler.frontend.maps): workspaces of the test maps and every map diagnostic."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from rmc.compiler import ast, maps
+from rmc.compiler.frontend import ast, maps
 from rmc.compiler.diagnostics import Reporter, Source
-from rmc.compiler.maps import build_workspace, load_workspace
-from rmc.compiler.sources import Folders
+from rmc.compiler.frontend.maps import build_workspace, load_workspace
+from rmc.compiler.frontend.sources import Folders
 from rmc.runtime import geometry as geo
 from rmc.runtime.workspace import Workspace
 

@@ -11,8 +11,8 @@ from hypothesis import assume, given, settings, strategies as st
 from scipy.spatial import ConvexHull
 
 from rmc.compiler.diagnostics import Reporter
-from rmc.compiler.maps import load_workspace
-from rmc.compiler.sources import Folders
+from rmc.compiler.frontend.maps import load_workspace
+from rmc.compiler.frontend.sources import Folders
 from rmc.runtime import geometry as geo, iris
 from rmc.runtime.geometry import Box, ConvexPolyhedron, Polygon
 from rmc.runtime.navigable import Blocked

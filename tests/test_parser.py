@@ -13,16 +13,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rmc.compiler import ast
+from rmc.compiler.frontend import ast
 from rmc.compiler.diagnostics import DiagnosticError, Source
-from rmc.compiler.format import format_map, format_mission
-from rmc.compiler.parser import parse_map, parse_mission
-from rmc.compiler.parser.rml import _grammar
-from rmc.compiler.parser import dump as dump_module
-from rmc.compiler.parser.dump import dump
-from rmc.compiler.parser.errors import diagnose
-from rmc.compiler.parser.forms import (CONDITION_FORMS, FORMULA_FORMS, MAP_FORMS, MISSION_FORMS,
-                                       MISTAKES)
+from rmc.compiler.frontend.format import format_map, format_mission
+from rmc.compiler.frontend.parser import parse_map, parse_mission
+from rmc.compiler.frontend.parser.rml import _grammar
+from rmc.compiler.frontend.parser import dump as dump_module
+from rmc.compiler.frontend.parser.dump import dump
+from rmc.compiler.frontend.parser.errors import diagnose
+from rmc.compiler.frontend.parser.forms import (CONDITION_FORMS, FORMULA_FORMS, MAP_FORMS, MISSION_FORMS,
+                                                MISTAKES)
 
 GOLDEN = Path(__file__).resolve().parent / "golden" / "parse"
 CASES = sorted(p.name for p in GOLDEN.iterdir() if p.suffix in (".rml", ".rmap"))
@@ -89,8 +89,8 @@ def test_examples_parse():
 
 
 def test_doctests():
-    from rmc.compiler import format as format_module
-    from rmc.compiler import parser as parser_module
+    from rmc.compiler.frontend import format as format_module
+    from rmc.compiler.frontend import parser as parser_module
     for module in (parser_module, dump_module, format_module):
         assert doctest.testmod(module).failed == 0
 

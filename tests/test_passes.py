@@ -7,7 +7,7 @@ import itertools
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from rmc.compiler.driver import load_mission
+from rmc.compiler.frontend.driver import load_mission
 from rmc.compiler.ir import (ENV, SYS, ActionPair, Motion, Not, RobotMotion, Spec, Var, Variable, evaluate,
                              validate)
 from rmc.compiler.passes import Inverse, default_pipeline, run_pipeline, translate_back

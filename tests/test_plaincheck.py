@@ -15,8 +15,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rmc.compiler import encoding
-from rmc.compiler.driver import compile_spec
-from rmc.compiler.revise import revise
+from rmc.compiler.frontend.driver import compile_spec
+from rmc.compiler.revision.revise import revise
 from rmc.compiler.synth import synthesize
 from rmc.compiler.synth.check import check
 from rmc.compiler.synth.plaincheck import _bits, check_plain

@@ -22,15 +22,15 @@ from rmc.compiler.encoding import (bit_names, decode, decode_valuation, domain_c
 from rmc.compiler.ir import (ENV, FALSE, SECTIONS, SYS, TRUE, ActionPair, And, Eq, Formula, Iff, Implies,
                              Motion, Next, Not, Or, PairDeadlock, Provenance, RobotMotion, Spec, Var, Variable, evaluate,
                              validate)
-from rmc.compiler.parser.ltl import read_ltl
-from rmc.compiler.parser.slugsin import read_slugsin
+from rmc.compiler.frontend.parser.ltl import read_ltl
+from rmc.compiler.frontend.parser.slugsin import read_slugsin
 from rmc.compiler.printers import FORMATS
 from rmc.compiler.printers.json import print_json, read_json, spec_to_json
 from rmc.compiler.printers.ltl import format_expr, print_ltl
 from rmc.compiler.printers.slugsin import prefix, print_slugsin
 
 MODULES = ("rmc.compiler.encoding", "rmc.compiler.printers.ltl", "rmc.compiler.printers.slugsin",
-           "rmc.compiler.printers.json", "rmc.compiler.parser.ltl", "rmc.compiler.parser.slugsin")
+           "rmc.compiler.printers.json", "rmc.compiler.frontend.parser.ltl", "rmc.compiler.frontend.parser.slugsin")
 EXTENSIONS = {"ltl": "ltl", "slugsin": "slugsin", "json": "json"}
 
 

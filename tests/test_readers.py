@@ -12,8 +12,8 @@ import pytest
 
 from rmc.compiler.diagnostics import DiagnosticError, Source
 from rmc.compiler.ir import ENV, FALSE, SYS, TRUE, And, Eq, Iff, Implies, Next, Not, Or, Var, validate
-from rmc.compiler.parser.ltl import read_ltl
-from rmc.compiler.parser.slugsin import HEADER_OF_SECTION, SECTION_OF_HEADER, read_slugsin, read_slugsin_file
+from rmc.compiler.frontend.parser.ltl import read_ltl
+from rmc.compiler.frontend.parser.slugsin import HEADER_OF_SECTION, SECTION_OF_HEADER, read_slugsin, read_slugsin_file
 from rmc.compiler.printers.json import read_json
 from rmc.compiler.printers.ltl import print_ltl
 from rmc.compiler.printers.slugsin import print_slugsin

@@ -10,7 +10,7 @@ import pytest
 
 from conftest import EXAMPLES
 from rmc.compiler.diagnostics import Reporter
-from rmc.compiler.maps import load_workspace
+from rmc.compiler.frontend.maps import load_workspace
 from rmc.runtime import geometry
 from rmc.runtime.workspace import Region, Workspace
 

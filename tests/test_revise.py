@@ -11,12 +11,12 @@ from functools import lru_cache
 import pytest
 
 from rmc.compiler.cli import main
-from rmc.compiler.consistency import implies, keeps_environment_moving
-from rmc.compiler.driver import compile_spec
-from rmc.compiler.explain import GREEN, RED, YELLOW, place, sentence, transition_colours
+from rmc.compiler.revision.consistency import implies, keeps_environment_moving
+from rmc.compiler.frontend.driver import compile_spec
+from rmc.compiler.revision.explain import GREEN, RED, YELLOW, place, sentence, transition_colours
 from rmc.compiler.ir import And, Eq, Formula, Implies, Next, Not, Var, conj, disj
 from rmc.compiler.passes.add_deadlock_memory import stay
-from rmc.compiler.revise import AGAIN, NEVER, revise, without_deadlock
+from rmc.compiler.revision.revise import AGAIN, NEVER, revise, without_deadlock
 from rmc.compiler.synth import synthesize
 from rmc.compiler.synth.check import check
 from conftest import EXAMPLES, REPO
@@ -148,7 +148,7 @@ def test_forbidden_fraction_counts_never_assumptions_in_full_and_again_ones_not_
     spec = compiled.spec
     again = [replace(a, kind=AGAIN, robots=tuple(replace(s, remembers=True) for s in a.robots))
              for a in r.assumptions]
-    from rmc.compiler.revise import _Game, forbidden
+    from rmc.compiler.revision.revise import _Game, forbidden
 
     assert forbidden(_Game(spec, False), again).fraction == 0.0
 
@@ -170,8 +170,8 @@ def test_an_assumption_that_stops_the_environment_is_rejected():
 def test_a_certificate_z3_cannot_decide_leaves_the_games_exact_answer(monkeypatch):
     """Hundreds of assumptions (an iteration bound on three robots) made z3 time out and the
     revision stop on an assertion; the game's own answer over the same relation now stands."""
-    from rmc.compiler import consistency
-    from rmc.compiler.consistency import Verdict
+    from rmc.compiler.revision import consistency
+    from rmc.compiler.revision.consistency import Verdict
 
     calls = []
 
@@ -190,8 +190,8 @@ def test_a_certificate_z3_cannot_decide_leaves_the_games_exact_answer(monkeypatc
 def test_a_certificate_that_rejects_stops_the_revision(monkeypatch):
     """The certificate runs beside the last solve; its verdict (and any error it meets) still
     decides: a rejection stops the revision rather than passing unseen."""
-    from rmc.compiler import consistency
-    from rmc.compiler.consistency import Verdict
+    from rmc.compiler.revision import consistency
+    from rmc.compiler.revision.consistency import Verdict
 
     monkeypatch.setattr(consistency, "keeps_environment_moving",
                         lambda spec, candidate, timeout_ms=0: Verdict(False, "stuck somewhere"))
@@ -209,7 +209,7 @@ def test_a_certificate_that_rejects_stops_the_revision(monkeypatch):
 
 RACE = """
 import sys, threading, z3
-from rmc.compiler.consistency import implies, keeps_environment_moving
+from rmc.compiler.revision.consistency import implies, keeps_environment_moving
 from rmc.compiler.ir import ENV, SYS, And, Formula, Implies, Next, Not, Or, Spec, Var, Variable
 
 n = 12
@@ -371,7 +371,7 @@ def ring5_implicit(spec):
 
 
 def test_ring5_against_the_authors_encoding(shared):
-    from rmc.compiler.parser.slugsin import read_slugsin_file
+    from rmc.compiler.frontend.parser.slugsin import read_slugsin_file
 
     folder = shared / "benchmarks" / "deadlock"
     assert not synthesize(read_slugsin_file(folder / "two_robots_ring5.slugsin")).realizable
@@ -444,7 +444,7 @@ def test_every_mined_assumption_of_ring5_is_needed():
 
 @pytest.mark.parametrize("path", [CORRIDOR / "corridor.rml", EXAMPLES / "ring5" / "ring5.rml"])
 def test_the_environments_moves_are_legal_and_keep_it_winning(path):
-    from rmc.compiler.revise import _Game
+    from rmc.compiler.revision.revise import _Game
     from rmc.compiler.synth.cuts import environment_moves
 
     spec = compile_spec(path).spec
@@ -468,7 +468,7 @@ def test_the_environments_moves_are_legal_and_keep_it_winning(path):
 
 
 def test_symbolic_cuts_of_the_corridor_are_the_robots_own_deadlocks():
-    from rmc.compiler.revise import _Game
+    from rmc.compiler.revision.revise import _Game
 
     spec = compile_spec(CORRIDOR / "corridor.rml").spec
     game = _Game(spec, False)
@@ -480,7 +480,7 @@ def test_symbolic_cuts_of_the_corridor_are_the_robots_own_deadlocks():
 
 
 def test_pairwise_candidates_that_name_both_robots_name_their_regions_only(monkeypatch):
-    from rmc.compiler import revise as revision
+    from rmc.compiler.revision import revise as revision
 
     seen = []
     mine = revision._Game.candidates
@@ -509,7 +509,7 @@ def test_pairwise_candidates_that_name_both_robots_name_their_regions_only(monke
 def test_an_assumption_on_two_robots_regions_colours_every_transition_out_of_them():
     from types import SimpleNamespace
 
-    from rmc.compiler.revise import Assumption, MotionState
+    from rmc.compiler.revision.revise import Assumption, MotionState
 
     spec = compile_spec(EXAMPLES / "ring5" / "ring5.rml").spec
     m = spec.motion
@@ -525,7 +525,7 @@ def test_an_assumption_on_two_robots_regions_colours_every_transition_out_of_the
 
 
 def test_an_interrupt_stops_the_revision_with_what_was_mined(monkeypatch, capsys):
-    from rmc.compiler import revise as revision
+    from rmc.compiler.revision import revise as revision
 
     calls = []
     original = revision._Game.candidates
@@ -547,7 +547,7 @@ def test_an_interrupt_stops_the_revision_with_what_was_mined(monkeypatch, capsys
 
 
 def test_pruning_without_solving_drops_only_what_no_play_of_the_system_meets():
-    from rmc.compiler import revise as revision
+    from rmc.compiler.revision import revise as revision
 
     compiled = compile_spec(EXAMPLES / "ring5" / "ring5.rml")
     game = revision._Game(compiled.spec, False)
@@ -601,7 +601,7 @@ def test_mined_assumptions_leave_the_environment_able_to_keep_its_promises(tmp_p
     game: from every initial state where the environment could keep its promises before the revision
     it still can with the revised spec. Without that check (the mutation below) the revision ends
     with a set under which it cannot."""
-    from rmc.compiler import revise as R
+    from rmc.compiler.revision import revise as R
 
     spec = _promising_ring5(tmp_path)
     r = revise(spec)

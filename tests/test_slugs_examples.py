@@ -18,12 +18,12 @@ from pathlib import Path
 
 import pytest
 
-from rmc.compiler.driver import compile_spec
+from rmc.compiler.frontend.driver import compile_spec
 from rmc.compiler.ir import SYS, Motion
-from rmc.compiler.lower import LowerOptions
+from rmc.compiler.frontend.lower import LowerOptions
 from rmc.compiler.passes.encode_motion import EncodeMotion
 from rmc.compiler.printers import FORMATS
-from rmc.compiler.revise import revise
+from rmc.compiler.revision.revise import revise
 from rmc.compiler.synth import synthesize
 from conftest import EXAMPLES
 

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from rmc.compiler.encoding import encode_spec
 from rmc.compiler.ir import (ENV, FALSE, SYS, TRUE, And, Eq, Formula, Iff, Implies, Next, Not, Or, Spec, Var,
                              Variable, evaluate)
-from rmc.compiler.parser.slugsin import read_slugsin
+from rmc.compiler.frontend.parser.slugsin import read_slugsin
 from rmc.compiler.synth.bdd import Game
 from rmc.compiler.synth.check import check as independent_check
 from rmc.compiler.synth.gr1 import solve

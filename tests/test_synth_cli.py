@@ -7,7 +7,7 @@ import json
 import pytest
 
 from rmc.compiler.cli import main
-from rmc.compiler.parser.slugsin import read_slugsin_file
+from rmc.compiler.frontend.parser.slugsin import read_slugsin_file
 from rmc.compiler.synth import export
 from rmc.compiler.synth.check import check
 from conftest import EXAMPLES

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from rmc.compiler.parser.slugsin import read_slugsin_file
+from rmc.compiler.frontend.parser.slugsin import read_slugsin_file
 from rmc.compiler.synth import synthesize
 from rmc.compiler.synth.check import check
 from conftest import SHARED

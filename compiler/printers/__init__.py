@@ -1,7 +1,7 @@
 """Printers of the GR(1) IR: canonical LTL text, slugs input (`.slugsin`) and JSON (docs/synthesis.md).
 
 `FORMATS` maps a format name to its printer `(Spec) -> str`; the readers are
-`rmc.compiler.parser.ltl.read_ltl`, `rmc.compiler.parser.slugsin.read_slugsin` and
+`rmc.compiler.frontend.parser.ltl.read_ltl`, `rmc.compiler.frontend.parser.slugsin.read_slugsin` and
 `rmc.compiler.printers.json.read_json`.
 """
 

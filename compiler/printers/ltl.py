@@ -1,4 +1,4 @@
-"""The canonical LTL text of a Spec (grammar: `rmc/grammar/ltl.lark`; reader: `rmc.compiler.parser.ltl`).
+"""The canonical LTL text of a Spec (grammar: `rmc/grammar/ltl.lark`; reader: `rmc.compiler.frontend.parser.ltl`).
 
 Layout: `spec NAME`, an optional `passes` line, one `input`/`output` line per variable (an
 enumeration lists its values), an optional `motion:` block, then the non-empty sections in the

@@ -1,6 +1,6 @@
 """GR(1) synthesis with BDDs (docs/synthesis.md): realizability, strategies and counterstrategies.
 
->>> from rmc.compiler.parser.slugsin import read_slugsin
+>>> from rmc.compiler.frontend.parser.slugsin import read_slugsin
 >>> spec = read_slugsin("[INPUT]\\na\\n[OUTPUT]\\nb\\n[ENV_LIVENESS]\\na\\n[SYS_TRANS]\\n! ^ b' a'\\n[SYS_LIVENESS]\\nb\\n")
 >>> r = synthesize(spec, strategy=True)
 >>> r.realizable, len(r.strategy), r.strategy.initial

@@ -29,8 +29,8 @@ import sys
 from collections import deque
 from pathlib import Path
 
-from ..diagnostics import Diagnostic, DiagnosticError, Label, Source, Span, did_you_mean
-from ..ir import ENV, FALSE, SYS, TRUE, And, Expr, Formula, Iff, Next, Not, Or, Provenance, Spec, Var, Variable
+from ...diagnostics import Diagnostic, DiagnosticError, Label, Source, Span, did_you_mean
+from ...ir import ENV, FALSE, SYS, TRUE, And, Expr, Formula, Iff, Next, Not, Or, Provenance, Spec, Var, Variable
 
 SECTION_OF_HEADER = {
     "[INPUT]": "input",

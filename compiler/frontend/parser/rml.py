@@ -1,4 +1,4 @@
-"""Mission (`.rml`) and map (`.rmap`) files to `rmc.compiler.ast` trees, with the lark grammars."""
+"""Mission (`.rml`) and map (`.rmap`) files to `rmc.compiler.frontend.ast` trees, with the lark grammars."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, VisitError
 
 from .. import ast
-from ..diagnostics import Diagnostic, DiagnosticError, Label, Source
+from ...diagnostics import Diagnostic, DiagnosticError, Label, Source
 from .build import MapBuilder, MissionBuilder
 from .errors import ErrorContext, Failure, diagnose
 from .limits import LIMIT_CODE, MAX_NAME, MAX_PATH

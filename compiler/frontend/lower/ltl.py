@@ -4,8 +4,8 @@ formulas."""
 from __future__ import annotations
 
 from .. import ast
-from ..diagnostics import known_names_help
-from ..ir import ENV, FALSE, TRUE, Eq, Expr, Iff, Implies, Next, Var, conj, disj, neg
+from ...diagnostics import known_names_help
+from ...ir import ENV, FALSE, TRUE, Eq, Expr, Iff, Implies, Next, Var, conj, disj, neg
 from .sentences import _Abort
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..runtime import geometry
+from ...runtime import geometry
 from .explain import GREEN, RED, YELLOW, transition_colours
 
 FORMATS = (".png", ".svg")

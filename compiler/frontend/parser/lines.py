@@ -20,7 +20,7 @@ from array import array
 from dataclasses import dataclass
 
 from ..ast import Comment
-from ..diagnostics import Diagnostic, Label, Source
+from ...diagnostics import Diagnostic, Label, Source
 
 _BLANK = " \t\r\f\v"
 

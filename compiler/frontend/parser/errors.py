@@ -16,7 +16,7 @@ from lark import Lark, Token
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 from lark.lexer import PatternStr
 
-from ..diagnostics import Diagnostic, Label, Source
+from ...diagnostics import Diagnostic, Label, Source
 from .forms import CONDITION_FORMS, FORMULA_FORMS, MAP_FORMS, MISSION_FORMS, MISTAKES, NAME_ROLES, Mistake
 
 _CONDITION_START = frozenset({"not", "start", "end", "(", "true", "false", "any", "all", "each", "every",

@@ -3,7 +3,7 @@ Hall moving toward the Living Room"), the sentences they protect, and the colour
 the map (Fig. 3a: green = deadlock allowed, yellow = allowed but not repeatedly (or not while another
 robot is in some regions), red = not allowed).
 
->>> from rmc.compiler.revise import Assumption, MotionState, NEVER
+>>> from rmc.compiler.revision.revise import Assumption, MotionState, NEVER
 >>> a = Assumption(NEVER, "nao1.blocked", (MotionState("nao1", "hall", "living_room"),), ("nao1",))
 >>> sentence(a)
 'Deadlock should not occur when nao1 is in the hall moving toward the living room.'
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import re
 
-from .ir import Spec
+from ..ir import Spec
 from .revise import AGAIN, NEVER, Assumption, MotionState, Revision
 
 GREEN, YELLOW, RED = "green", "yellow", "red"
@@ -128,7 +128,7 @@ def revision_summary(revision: Revision, spec: Spec) -> dict:
     """The JSON form of a revision: `realizable`, `realizable_before_revision`, `iterations`,
     `revisions` (each with `text`, `robot`, `region`, `target` (null for two robots' regions), `kind`,
     `input`, `robots`, `protects`, `ltl`), and the problem when there is one."""
-    from .printers.ltl import format_expr
+    from ..printers.ltl import format_expr
 
     revisions = []
     for a in revision.assumptions:

@@ -30,10 +30,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .. import ast
-from ..diagnostics import Diagnostic, Reporter, Source, Span
-from ..ir import Spec
-from ...runtime.workspace import Workspace
-from ...stdlib import RobotModel
+from ...diagnostics import Diagnostic, Reporter, Source, Span
+from ...ir import Spec
+from ....runtime.workspace import Workspace
+from ....stdlib import RobotModel
 
 RESERVED_SUFFIXES = ("region", "target", "blocked", "done", "visited")
 

@@ -26,7 +26,7 @@ than `MAX_POINT_PAIRS`: that bounds its checks to about 20 s (a grid of 2,000 sq
 160,000). The deadlock encoding grows with the fourth power of the number of robots: 32 robots on
 four regions give 126,000 formulas over 656 variables, already far beyond what GR(1) synthesis
 solves. The other counts bound the size of the spec linearly. Files are at most 8 MiB
-(`rmc.compiler.sources`).
+(`rmc.compiler.frontend.sources`).
 """
 
 from __future__ import annotations

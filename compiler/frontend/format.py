@@ -10,7 +10,7 @@ trails it. Runs of blank lines become one.
 For every tree `t` the parser produces, `parse(format(t)) == t`, and formatting is idempotent.
 
 >>> from rmc.compiler.diagnostics import Source
->>> from rmc.compiler.parser import parse_mission
+>>> from rmc.compiler.frontend.parser import parse_mission
 >>> print(format_mission(parse_mission(Source("m.rml", "nao1  patrols a,b and c.   # loop\\n\\n\\nalways x"))), end="")
 nao1 patrols a, b and c  # loop
 <BLANKLINE>

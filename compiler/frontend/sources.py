@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable
 
-from .diagnostics import Diagnostic, DiagnosticError, Label, Source, Span
+from ..diagnostics import Diagnostic, DiagnosticError, Label, Source, Span
 
 MAX_TEXT_BYTES = 8 * 1024 * 1024      # missions, maps and spec files
 MAX_MESH_BYTES = 64 * 1024 * 1024     # STL, OBJ or PLY meshes

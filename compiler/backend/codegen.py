@@ -46,23 +46,23 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
-from ..runtime import integrity, models as robot_models
-from ..runtime.automaton import Automaton, Variable as AutomatonVariable
-from ..runtime.controller import FORMAT, VERSION
-from ..runtime.deadlock import SensingSettings
-from ..runtime.planner import Settings
-from .diagnostics import Diagnostic, Label
-from .encoding import bit_names
-from .ir import ENV, Formula, Spec
-from .printers.json import expr_to_json
-from .synth.machine import node_arrays
+from ... import __version__
+from ...runtime import integrity, models as robot_models
+from ...runtime.automaton import Automaton, Variable as AutomatonVariable
+from ...runtime.controller import FORMAT, VERSION
+from ...runtime.deadlock import SensingSettings
+from ...runtime.planner import Settings
+from ..diagnostics import Diagnostic, Label
+from ..encoding import bit_names
+from ..ir import ENV, Formula, Spec
+from ..printers.json import expr_to_json
+from ..synth.machine import node_arrays
 
 IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")     # the `mission NAME` of RML, ASCII as in file names
 MAX_NAME = 64                                            # characters of the mission's part of a package name
 SUFFIX = "_controller"
 RUNTIME_REQUIREMENTS = ("numpy>=1.26", "scipy>=1.11")   # what the runtime imports (rmc's own bounds)
-ROOT = Path(__file__).resolve().parent.parent             # the `rmc` package, whose runtime a package copies
+ROOT = Path(__file__).resolve().parents[2]                # the `rmc` package, whose runtime a package copies
 
 
 class PackageWriteError(Exception):
@@ -143,7 +143,7 @@ def _where(formula: Formula) -> str:
 
 
 def _assumption(formula: Formula) -> dict[str, Any]:
-    from .printers.ltl import format_expr
+    from ..printers.ltl import format_expr
 
     text = formula.provenance.note or format_expr(formula.expr)
     return {"formula": expr_to_json(formula.expr), "text": text, "where": _where(formula)}

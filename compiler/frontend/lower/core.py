@@ -8,11 +8,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Iterable
 
 from .. import ast
-from ..diagnostics import Diagnostic, Label, Reporter, Source, Span, known_names_help
-from ..ir import (ActionPair, Eq, Expr, Formula, Implies, Motion, PairDeadlock, Provenance, RobotMotion, Spec,
-                  Var, Variable, conj, neg, section_problems)
-from ...runtime.workspace import Workspace
-from ...stdlib import models
+from ...diagnostics import Diagnostic, Label, Reporter, Source, Span, known_names_help
+from ...ir import (ActionPair, Eq, Expr, Formula, Implies, Motion, PairDeadlock, Provenance, RobotMotion, Spec,
+                   Var, Variable, conj, neg, section_problems)
+from ....runtime.workspace import Workspace
+from ....stdlib import models
 from .checks import _ChecksMixin
 from .ltl import _LtlMixin
 from .names import _NamesMixin

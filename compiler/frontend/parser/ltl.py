@@ -22,9 +22,9 @@ from typing import Mapping
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from ..diagnostics import Diagnostic, DiagnosticError, Label, Source, Span, known_names_help
-from ..ir import (ENV, FALSE, SYS, TRUE, ActionPair, And, Eq, Expr, Formula, Iff, Implies, Motion,
-                  Next, Not, Or, PairDeadlock, Provenance, RobotMotion, Spec, Var, Variable, section_problems)
+from ...diagnostics import Diagnostic, DiagnosticError, Label, Source, Span, known_names_help
+from ...ir import (ENV, FALSE, SYS, TRUE, ActionPair, And, Eq, Expr, Formula, Iff, Implies, Motion,
+                   Next, Not, Or, PairDeadlock, Provenance, RobotMotion, Spec, Var, Variable, section_problems)
 
 WRAPPER = {"init": None, "safety": "always", "liveness": "always_eventually"}
 WRAPPER_TEXT = {None: "a formula without `[]`", "always": "`[](...)`", "always_eventually": "`[]<>(...)`"}

@@ -8,11 +8,11 @@ from dataclasses import dataclass, field
 from itertools import combinations
 
 from .. import ast
-from ..diagnostics import Span, known_names_help
-from ..ir import ENV, SYS, Variable
+from ...diagnostics import Span, known_names_help
+from ...ir import ENV, SYS, Variable
 from ..parser.limits import LIMIT_CODE, MAX_ACTIONS, MAX_NUMBER, MAX_ROBOTS, MAX_SENSORS
-from ...runtime.workspace import Workspace
-from ...stdlib import ADJUSTABLE, RobotModel
+from ....runtime.workspace import Workspace
+from ....stdlib import ADJUSTABLE, RobotModel
 from . import RESERVED_SUFFIXES, Robot
 
 # ------------------------------------------------------------------------------------- symbols

@@ -1,7 +1,7 @@
 """A readable, deterministic dump of syntax trees with their spans (for golden tests and debugging).
 
 >>> from rmc.compiler.diagnostics import Source
->>> from rmc.compiler.parser import parse_mission
+>>> from rmc.compiler.frontend.parser import parse_mission
 >>> print(dump(parse_mission(Source("m.rml", "nao1 avoids hall"))), end="")
 MissionFile m.rml
   Avoids [1:1-1:17]
@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 
 from .. import ast
-from ..diagnostics import Span
+from ...diagnostics import Span
 
 
 def dump(tree: ast.MissionFile | ast.MapFile) -> str:

@@ -3,7 +3,7 @@ robot's start region (`check_goals`)."""
 
 from __future__ import annotations
 
-from ..diagnostics import Diagnostic, Label, Span
+from ...diagnostics import Diagnostic, Label, Span
 from ..room import Room
 
 

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..runtime import geometry as geo
-from ..runtime.workspace import Workspace
+from ...runtime import geometry as geo
+from ...runtime.workspace import Workspace
 
 
 class Room:

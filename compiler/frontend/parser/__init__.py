@@ -1,7 +1,7 @@
-"""The RML front end: mission (`.rml`) and map (`.rmap`) files to `rmc.compiler.ast` trees.
+"""The RML front end: mission (`.rml`) and map (`.rmap`) files to `rmc.compiler.frontend.ast` trees.
 
 >>> from rmc.compiler.diagnostics import Source
->>> from rmc.compiler.parser import parse_mission
+>>> from rmc.compiler.frontend.parser import parse_mission
 >>> tree = parse_mission(Source("m.rml", "robot nao1 is a humanoid\\nnao1 patrols hall and kitchen.\\n"))
 >>> [type(item).__name__ for item in tree.items]
 ['RobotDecl', 'Patrols']

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import ast
-from .diagnostics import Diagnostic, DiagnosticError, Label, Reporter
-from .ir import Spec
+from ..diagnostics import Diagnostic, DiagnosticError, Label, Reporter
+from ..ir import Spec
 from .lower import LowerOptions, Mission, lower
-from .passes import Inverse, Observer, Pass, default_pipeline, run_pipeline
+from ..passes import Inverse, Observer, Pass, default_pipeline, run_pipeline
 from .sources import Folders, read_source
 
 

@@ -48,10 +48,10 @@ from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Callable
 
-from .diagnostics import Diagnostic, Label
-from .encoding import decode
-from .ir import And, Eq, Expr, Formula, Implies, Next, Not, Provenance, Spec, Var, conj, disj
-from .synth.machine import MAX_EDGES, MAX_STATES
+from ..diagnostics import Diagnostic, Label
+from ..encoding import decode
+from ..ir import And, Eq, Expr, Formula, Implies, Next, Not, Provenance, Spec, Var, conj, disj
+from ..synth.machine import MAX_EDGES, MAX_STATES
 
 NEVER = "never"
 AGAIN = "again"
@@ -145,8 +145,8 @@ class RevisionInterrupted(KeyboardInterrupt):
 
 def _watches(spec: Spec):
     """The deadlock inputs of `spec` and the bits of their robots' motion state, for `synth.cuts`."""
-    from .encoding import bit_names
-    from .synth.cuts import Watch, WatchedRobot
+    from ..encoding import bit_names
+    from ..synth.cuts import Watch, WatchedRobot
 
     m = spec.motion
 
@@ -160,7 +160,7 @@ def _watches(spec: Spec):
 
 
 def _decode_bits(spec: Spec, name: str, bits: tuple[bool, ...]) -> str:
-    from .encoding import bit_names
+    from ..encoding import bit_names
 
     var = spec.var(name)
     value = decode(var, dict(zip(bit_names(var), bits)))
@@ -173,7 +173,7 @@ def symbolic_candidates(spec: Spec, cuts, iteration: int = 0) -> list[Assumption
     m = spec.motion
     concerns = {r.blocked: (r.name,) for r in m.robots if r.blocked}
     concerns.update({p.blocked: (p.first, p.second) for p in m.pairs})
-    from .passes.add_deadlock_memory import back_name
+    from ..passes.add_deadlock_memory import back_name
 
     found: dict[Assumption, set[int]] = {}
     names = {v.name for v in spec.variables}
@@ -195,8 +195,8 @@ class _Game:
     same manager."""
 
     def __init__(self, spec: Spec, robotics_init: bool):
-        from .encoding import encode_spec
-        from .synth.bdd import Game
+        from ..encoding import encode_spec
+        from ..synth.bdd import Game
 
         self.spec = spec
         self.boolean = spec if all(v.is_bool for v in spec.variables) else encode_spec(spec)
@@ -207,7 +207,7 @@ class _Game:
         self.lost: int | None = None
 
     def part(self, a: Assumption):
-        from .encoding import encode_expr
+        from ..encoding import encode_expr
 
         if a not in self.parts:
             self.parts[a] = self.game.translate(encode_expr(a.expr(self.spec), self.spec))
@@ -220,7 +220,7 @@ class _Game:
         """Solve with these assumptions, warmed by `warm` (a complete solution with a superset of
         them, see `gr1.solve`); an incomplete solve starts with the goal that lost the last one that
         stopped early (pruning trials often fail on the same goal)."""
-        from .synth.gr1 import solve
+        from ..synth.gr1 import solve
 
         solution = solve(self.with_assumptions(assumptions), robotics_init=self.robotics_init,
                          stop_early=not complete, warm=warm, first_goal=None if complete else self.lost)
@@ -230,7 +230,7 @@ class _Game:
     def candidates(self, assumptions, solution, iteration: int) -> tuple[list[Assumption], int]:
         """The candidates of the cut transitions of an unrealizable game with these assumptions, and
         the size (BDD nodes) of the environment's moves they were read from."""
-        from .synth.cuts import cuts, environment_moves
+        from ..synth.cuts import cuts, environment_moves
 
         game = self.with_assumptions(assumptions)
         env = environment_moves(game, solution, tuple(w.input for w in self.watches),
@@ -291,8 +291,8 @@ class _Game:
     def calm_plays(self):
         """The states of the plays when nothing blocks the robots (every deadlock input held false,
         the system keeping to its winning region then); None when the mission is unrealizable so."""
-        from .encoding import encode_expr
-        from .synth.gr1 import solve
+        from ..encoding import encode_expr
+        from ..synth.gr1 import solve
 
         held = [self.game.translate(encode_expr(Not(Next(Var(x))), self.spec))
                 for x in self.spec.motion.deadlock_inputs]
@@ -491,8 +491,8 @@ class Forbidden:
 
 def forbidden(game: _Game, kept: list[Assumption]) -> Forbidden | None:
     """`Forbidden` of `kept`; None when the mission is unrealizable even when nothing blocks."""
-    from .encoding import encode_expr
-    from .passes.add_deadlock_memory import rising, stay
+    from ..encoding import encode_expr
+    from ..passes.add_deadlock_memory import rising, stay
 
     plays = game.calm_plays
     if plays is None:
@@ -675,7 +675,7 @@ def _conclude(spec: Spec, kept, describe, say: Progress, **solve):
     """The revised spec solved once more in a fresh manager (extracting the strategy with recovery
     when `solve["strategy"]`), beside z3's certificate of `kept` in a thread: (revised spec, its
     `Synthesis`, z3's verdict or None when nothing was kept)."""
-    from .synth import synthesize
+    from ..synth import synthesize
 
     certificate = _Certificate(spec, list(kept)) if kept else None
     final = _with_assumptions(spec, kept, describe)
@@ -722,7 +722,7 @@ def unmet_goals(spec: Spec, robotics_init: bool = False) -> tuple[int, ...] | No
     """A smallest set of system goals that cannot be met together (deletion-based), as indices into
     `spec.sys_liveness`; None when the spec is realizable. An empty tuple means the safety and initial
     conditions alone cannot be kept."""
-    from .synth import synthesize
+    from ..synth import synthesize
 
     if synthesize(spec, robotics_init=robotics_init).realizable:
         return None

@@ -26,8 +26,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .encoding import encode_expr, encode_spec
-from .ir import And, Const, Expr, Iff, Implies, Next, Not, Or, Spec, Var, fold
+from ..encoding import encode_expr, encode_spec
+from ..ir import And, Const, Expr, Iff, Implies, Next, Not, Or, Spec, Var, fold
 
 
 @dataclass(frozen=True)
@@ -109,7 +109,7 @@ def implies(spec: Spec, a: Expr, b: Expr, timeout_ms: int = 60_000) -> bool:
     their domains). Used to compare sets of assumptions: the weaker one is implied by the other."""
     import z3
 
-    from .encoding import domain_constraint
+    from ..encoding import domain_constraint
 
     ctx = z3.Context()
     boolean = encode_spec(spec)

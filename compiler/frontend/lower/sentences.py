@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .. import ast
-from ..ir import FALSE, SYS, TRUE, Eq, Expr, Iff, Implies, Next, Var, conj, disj, free_vars, neg, nxt
+from ...ir import FALSE, SYS, TRUE, Eq, Expr, Iff, Implies, Next, Var, conj, disj, free_vars, neg, nxt
 from .symbols import _span
 
 

@@ -1,4 +1,4 @@
-"""From lark parse trees of one statement to `rmc.compiler.ast` nodes, with spans.
+"""From lark parse trees of one statement to `rmc.compiler.frontend.ast` nodes, with spans.
 
 The builders only rebuild the tree; they check nothing about names. The few purely syntactic
 problems the grammar cannot express (a `pair_tail` not preceded by a robot name, a non-integer
@@ -11,7 +11,7 @@ from __future__ import annotations
 from lark import Token, Transformer_NonRecursive, v_args
 
 from .. import ast
-from ..diagnostics import Diagnostic, Label, Source, Span
+from ...diagnostics import Diagnostic, Label, Source, Span
 from .limits import MAX_NUMBER
 
 

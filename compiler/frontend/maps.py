@@ -39,11 +39,11 @@ from typing import Iterable
 import numpy as np
 
 from . import ast
-from .diagnostics import (Diagnostic, DiagnosticError, Label, Reporter, Source, Span,
-                          known_names_help)
+from ..diagnostics import (Diagnostic, DiagnosticError, Label, Reporter, Source, Span,
+                           known_names_help)
 from .sources import MAX_MESH_BYTES, Folders, read_bytes
-from ..runtime import geometry as geo
-from ..runtime.workspace import RELATIVE_TOLERANCE, Obstacle, Region, Workspace
+from ...runtime import geometry as geo
+from ...runtime.workspace import RELATIVE_TOLERANCE, Obstacle, Region, Workspace
 from .parser.limits import (LIMIT_CODE, MAX_OBSTACLES, MAX_POINT_PAIRS, MAX_POINTS, MAX_REGIONS,
                             MIN_MAP_SIZE)
 

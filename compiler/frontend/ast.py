@@ -1,7 +1,7 @@
 """Syntax trees of RML map files (`.rmap`) and mission files (`.rml`), with source spans.
 
-Produced by `rmc.compiler.parser`, consumed by `rmc.compiler.maps` (maps), `rmc.compiler.lower`
-(missions) and `rmc.compiler.format` (canonical printing). Nodes are frozen values; `span` never takes
+Produced by `rmc.compiler.frontend.parser`, consumed by `rmc.compiler.frontend.maps` (maps), `rmc.compiler.frontend.lower`
+(missions) and `rmc.compiler.frontend.format` (canonical printing). Nodes are frozen values; `span` never takes
 part in equality, so a file and its canonical reformatting have equal trees.
 
 Tense (docs/language.md, "Conditions"): `tense` is "present" or "past". Inside safety sentences the present
@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Union
 
-from .diagnostics import Span
+from ..diagnostics import Span
 
 _span = field(default=None, compare=False, hash=False, repr=False)
 
