@@ -431,6 +431,9 @@ class Controller:
         self.violations: list[Violation] = []
         self.time: float | None = None               # of the last observation taken
         self.outside: set[str] = set()               # robots now outside every region
+        # robots whose last command was passive-safety braking: they keep no reciprocal share of the
+        # avoidance, so the others take all of it (`_plan`)
+        self._braked: frozenset[str] = frozenset()
         self.late_steps = 0                          # observations that came late (`Commands.late`)
         self._names = {r.name: (tuple(s for s, _v in r.sensors), tuple(x for x, _on, _d in r.actions))
                        for r in pkg.robots}
@@ -736,11 +739,14 @@ class Controller:
 
     def _plan(self, obs: Observation, regions: Mapping[str, str]) -> dict[str, RobotCommand]:
         """Every robot's command. A robot outside every region is stopped (zero reference velocity,
-        status braking); the others avoid it as an obstacle that does not cooperate."""
+        status braking); the others avoid it as an obstacle that does not cooperate, and so they avoid
+        a robot that was braking at the last step: the reciprocal half of the avoidance (Sect. 5.1)
+        holds only between robots that follow their planner, and a braking robot does not (a robot
+        behind one that braked in a passage, keeping its half, ran into it)."""
         out = self.outputs()
         pkg = self.package
         agents = {r: self._agent(r, obs.robots[r]) for r in self.robots}
-        for r in self.outside:
+        for r in self.outside | self._braked:
             agents[r] = replace(agents[r], cooperative=False)
         cooperative = [o for o in obs.obstacles if o.cooperative]
         others = [o for o in obs.obstacles if not o.cooperative]
@@ -773,6 +779,7 @@ class Controller:
                 timing[stage] += cmd.timing.get(stage + "_ms", 0.0) * 1e-3
             commands[r.name] = RobotCommand(cmd.velocity, region, target, aim, actions, cmd.status, cmd.reason,
                                             cmd.timing.get("total_ms", 0.0), cmd.heading)
+        self._braked = frozenset(n for n, c in commands.items() if c.status == BRAKING and n not in self.outside)
         return commands
 
     def _hold(self, robot: str, region: str, target: str, p: np.ndarray, aim: np.ndarray) -> np.ndarray:

@@ -227,6 +227,33 @@ def test_a_blocker_kept_from_the_passage_by_robots_stands_where_it_is_then_walks
     assert r.metrics["goals_reached"] >= 3 and r.metrics["collisions"] == 0, r.metrics
 
 
+def test_a_robot_behind_one_that_brakes_takes_all_of_the_avoidance(example1_with_obstacles):
+    """Example1 with a blocker, seed 4: green, ahead in the passage, braked (Eq. (7) infeasible at the
+    passage's end) while blue, behind it, kept its reciprocal half of the avoidance and went on
+    accelerating: blue ran into green at 103.3 s (2.4 cm deep), the one collision of bench/paper.py's
+    Fig. 1 (c). A robot that braked at the last step keeps no share, so the others take all of it."""
+    from rmc.runtime import controller as executor
+
+    seen = []
+    plan = executor.Controller._plan
+
+    def watched(self, obs, regions):
+        before = self._braked
+        commands = plan(self, obs, regions)
+        seen.append((before, {n for n, c in commands.items() if c.status == "braking"}))
+        return commands
+
+    executor.Controller._plan = watched
+    try:
+        r = simulate(example1_with_obstacles["eq2"], seed=4, duration=110.0, obstacles=1, kind="blocker")
+    finally:
+        executor.Controller._plan = plan
+    assert r.metrics["collisions"] == 0 and r.metrics["min_clearance"] > 0, (r.contacts, r.metrics["min_clearance"])
+    # each step's non-cooperative robots are the ones that braked at the step before
+    assert all(now_braked == seen[k + 1][0] for k, (_b, now_braked) in enumerate(seen[:-1]))
+    assert any(b for b, _ in seen)
+
+
 def test_going_round_an_obstacle_along_a_boundary_does_not_carry_a_robot_into_a_third_region(
         example1_with_obstacles):
     """Example1 with the detour, a blocker, seed 0: blue heads from G1 through the north west toward
