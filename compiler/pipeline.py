@@ -154,7 +154,7 @@ class Pipeline:
         self.mission = Path(self.mission)
         self._front: Compiled | None = None
         self._revision: Revision | None = None
-        self._checks: dict[int, dict] = {}
+        self._checks: tuple[Revision, dict] | None = None   # the last revision checked, its fields
 
     def say(self, stage: str, message: str) -> None:
         if self.progress is not None:
@@ -231,13 +231,15 @@ class Pipeline:
                       forbidden_measure=record.forbidden, **solve)
 
     def checks(self, revision: Revision) -> dict:
-        """The checkers' fields on the revision's extracted machines (`check_machines`)."""
-        if id(revision) not in self._checks:
+        """The checkers' fields on the revision's extracted machines (`check_machines`), computed once
+        for the last revision asked about (held with it, so a revision freed since is never confused
+        with a new one)."""
+        if self._checks is None or self._checks[0] is not revision:
             t0 = time.perf_counter()
-            self._checks[id(revision)] = check_machines(revision.synthesis, revision.spec, revision.mined,
-                                                        enabled=self.options.check)
+            self._checks = (revision, check_machines(revision.synthesis, revision.spec, revision.mined,
+                                                     enabled=self.options.check))
             self._timed("check", t0)
-        return self._checks[id(revision)]
+        return self._checks[1]
 
     def package(self, out: str | Path) -> tuple[Path | None, dict]:
         """The package written under `out` (None when no revision makes the mission realizable) and its

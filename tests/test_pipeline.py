@@ -59,6 +59,20 @@ def test_the_api_writes_the_package_the_command_line_writes(tmp_path):
     assert files(result.package) == files(tmp_path / "cli" / "corridor_controller")
 
 
+def test_checks_follow_the_revision_a_later_stage_replaced(tmp_path):
+    """Asked for the revision without a strategy, then for the package (a new revision that extracts
+    the strategy, the first freed), the pipeline's checks are those of the new revision: the
+    strategy's among them, never the first revision's fields again."""
+    pipeline = Pipeline(CORRIDOR)
+    first = pipeline.revision()
+    assert "strategy_checked" not in pipeline.checks(first)
+    del first
+    root, _ = pipeline.package(tmp_path / "out")
+    assert root is not None
+    assert pipeline.checks(pipeline.revision())["strategy_checked"] is True
+    assert pipeline.result(root).checks["strategy_checked"] is True
+
+
 def test_options_that_contradict_each_other_are_refused():
     with pytest.raises(ValueError, match="needs deadlock resolution"):
         Options(deadlock_resolution=False, detour=True)
