@@ -9,7 +9,8 @@ inputs changed or every `stutter_period` seconds otherwise, check the step again
 assumptions (`monitor`), and plan each robot's reference velocity toward the point that serves its
 target region (`waypoints`) with the local planner of Sect. 5 (`planner`), never leaving the regions
 it may be in (`navigable`). Obstacles that do not cooperate get, beyond the velocity obstacles of
-Sect. 5, the room the robot needs to stop (`_stopping_distance`): they may stop or turn at any time.
+Sect. 5, the room the robot needs to stop (`LocalPlanner.stopping_distance`), around them and in 3D
+above and below them too: they may stop or turn at any time.
 
 When the strategy has no answer to the observed inputs (a broken assumption without recovery), the
 controller reports the violation and carries on from a state of the strategy that matches the
@@ -766,8 +767,8 @@ class Controller:
             t1 = _time.perf_counter()
             static = self.static_pieces(planner, p, region, target)
             neighbours = [agents[n] for n in self.robots if n != r.name] + cooperative
-            room = _stopping_distance(planner, o.velocity)
-            obstacles = [replace(x, radius=x.radius + room) for x in others]
+            room = planner.stopping_distance(o.velocity)
+            obstacles = [replace(x, radius=x.radius + room, height=x.height + 2 * room * (p.size == 3)) for x in others]
             away = self._away(planner, p, region, target)
             t2 = _time.perf_counter()
             cmd = planner.step(o.state, aim, neighbours, obstacles, static=static, away=away)
@@ -857,19 +858,13 @@ def _waypoints(workspace: Workspace, clearance: float, half_height: float) -> Wa
 def approach_speed(room: float, max_acceleration: float, dt: float) -> float:
     """The highest speed toward a boundary `room` away from which a robot can still stop before it,
     braking at `max_acceleration` one planning period `dt` late: the s ≥ 0 with s·dt + s²/(2a) = room
-    (the inverse of `_stopping_distance`); 0 when there is no room."""
+    (kinematic: the closed loop lags and travels farther, `LocalPlanner.stopping_distance`, but
+    entering a third region breaks an assumption the strategy recovers from, unlike a collision); 0
+    when there is no room."""
     if room <= 0:
         return 0.0
     a = max_acceleration
     return a * (math.sqrt(dt * dt + 2 * room / a) - dt)
-
-
-def _stopping_distance(planner: LocalPlanner, velocity: Sequence[float]) -> float:
-    """The distance the robot needs to stop from its speed (braking at its limit, one planning period
-    late). Obstacles that do not cooperate may stop or turn at any time, which the velocity obstacles'
-    constant-velocity assumption (Sect. 6) does not cover: the robot keeps this much more room to them."""
-    speed = float(np.linalg.norm(velocity))
-    return speed * speed / (2 * planner.model.max_acceleration) + speed * planner.settings.dt
 
 
 def _show(values: Mapping[str, Any]) -> str:

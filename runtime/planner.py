@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import Any, Sequence
 
 import numpy as np
@@ -34,6 +35,8 @@ FEASIBLE = "ok"
 BRAKING = "braking"
 AT_REST = 0.01                       # a unicycle slower than this fraction of its top speed may turn on the spot
 TURN_STEP = math.pi / 8              # the headings a unicycle at rest tries when Eq. (7) is infeasible
+STOPPING_STEPS = 100                 # planning periods a braking robot is followed for at most (`_stopping_table`)
+STOPPING_SPEEDS = 16                 # speeds in the table of stopping distances
 
 
 @dataclass(frozen=True)
@@ -261,19 +264,55 @@ class LocalPlanner:
     def _brake(self, v, reason, timing, w, t0, region=None) -> Command:
         """Passive safety: slow down along the last feasible reference, reaching rest within the
         stopping time v/a_max. Before any feasible step the robot's own velocity v takes its place:
-        a robot that is moving is slowed down, never told to stop on the spot. The slowing starts from
-        the robot's own speed along that reference when it is lower (the robot lags behind a reference
-        that was speeding up), so braking does not first spend steps above the speed actually reached."""
-        m = self.model
+        a robot that is moving is slowed down, never told to stop on the spot."""
         if self._last is None:
             self._last = np.array(v, dtype=float)
-        speed = float(np.linalg.norm(self._last))
-        if speed > 0:
-            along = float(np.asarray(v, dtype=float) @ self._last) / speed
-            new_speed = max(0.0, min(speed, along) - m.max_acceleration * self.settings.dt)
-            self._last = self._last * (new_speed / speed)
+        self._last = _slowed(self._last, v, self.model.max_acceleration, self.settings.dt)
         timing["total_ms"] = (time.perf_counter() - t0) * 1e3
         return Command(self._last.copy(), BRAKING, (), timing, w, reason, region)
+
+    def stopping_distance(self, velocity: Any) -> float:
+        """How far from where it is the robot gets when, moving steadily at `velocity`, it starts
+        braking one planning period from now (Sect. 6's passive safety, as `_brake` slows the
+        reference), measured on its own closed loop: the tracking controller lags its reference, so
+        this is about twice the kinematic v²/(2 a_max) + v·dt. The room a robot keeps to obstacles
+        that may stop at any time. Interpolated in a table of speeds built once per model."""
+        speeds, distances = _stopping_table(self.model, self.settings.dt)
+        return float(np.interp(float(np.linalg.norm(velocity)), speeds, distances))
+
+
+def _slowed(reference: np.ndarray, v: Any, max_acceleration: float, dt: float) -> np.ndarray:
+    """One planning period of braking: `reference` shortened by a_max·dt. The slowing starts from the
+    robot's own speed along it when that is lower (the robot lags behind a reference that was speeding
+    up), so braking does not first spend steps above the speed actually reached."""
+    speed = float(np.linalg.norm(reference))
+    if speed == 0:
+        return reference
+    along = float(np.asarray(v, dtype=float) @ reference) / speed
+    return reference * (max(0.0, min(speed, along) - max_acceleration * dt) / speed)
+
+
+@lru_cache(maxsize=64)
+def _stopping_table(model: RobotModel, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """`LocalPlanner.stopping_distance` at STOPPING_SPEEDS speeds from 0 to 1.5 v_max: the farthest
+    the closed loop (`models.advance`) gets from steady motion (at rest attitude for a quadrotor) while
+    it follows the braking reference, the first period still at full speed; the larger of a horizontal
+    and (3D) a vertical motion."""
+    n = model.dimension
+    speeds = np.linspace(0.0, 1.5 * model.max_speed, STOPPING_SPEEDS)
+    distances = np.zeros_like(speeds)
+    for i, speed in enumerate(speeds):
+        for axis in range(1 if n == 2 else 2):
+            u = np.zeros(n)
+            u[2 * axis] = speed
+            z = State(tuple(np.zeros(n)), tuple(u), 0.0, tuple(np.zeros(n)) if n == 3 else None)
+            for _ in range(STOPPING_STEPS):
+                z, path = md.advance(model, z, u, dt)
+                distances[i] = max(distances[i], float(np.max(np.linalg.norm(path, axis=1))))
+                if not u.any() and float(np.linalg.norm(z.velocity)) < AT_REST * model.max_speed:
+                    break
+                u = _slowed(u, z.velocity, model.max_acceleration, dt)
+    return speeds, distances
 
 
 def _turns() -> list[float]:

@@ -5,9 +5,10 @@ commands, once per planning period. Dynamic obstacles move among the regions alo
 map's doorways (`waypoints`), of one of three kinds:
 
 - `constant`: straight legs at constant speed, ignoring everyone (the robots take full responsibility),
-  turning at each route point, and not coming closer than `COURTESY` to a robot (it stops, and after
-  `GIVE_UP` seconds of waiting turns to another route, one whose first step leads away from the
-  robots where there is one): it does not walk into a robot that has nowhere to go;
+  turning at each route point, and not coming closer than `COURTESY` to a robot in its way (ahead, less
+  than `LANE` beside its path: it stops, and after `GIVE_UP` seconds of waiting turns to another route,
+  one whose first step leads away from the robots where there is one): it does not walk into a robot
+  that has nowhere to go, and walks on past one beside its way;
 - `cooperative`: the same routes, but planned with the local planner like a robot (reciprocal avoidance,
   the paper's Sect. 7 setting); stalled (closing in on its goal slower than `STALLED` of its top
   speed: face to face with a robot, braking, or circling a point) for `GIVE_UP` seconds, it too
@@ -59,7 +60,8 @@ from .controller import Controller, ControllerError, Observation, Package, Robot
 from .planner import LocalPlanner
 
 KINDS = ("cooperative", "constant", "blocker")
-COURTESY = 1.0   # m: a constant-velocity obstacle does not come closer than this to a robot
+COURTESY = 1.0   # m: a constant-velocity obstacle does not come closer than this to a robot in its way,
+LANE = 0.5       # m: ... one ahead of it and less than this beside its path (surface to surface)
 GIVE_UP = 3.0    # s: ... and after waiting this long for one, it turns to another route
 LOOK_ON = 1.0    # s: a cooperative obstacle takes its next leg this far (at top speed) from the goal
 STALLED = 0.1    # an obstacle closing in on its goal slower than this fraction of its top speed is stalled
@@ -244,13 +246,21 @@ class _Obstacle:
         self.state = replace(self.state, position=tuple(p + v * dt), velocity=tuple(v))
 
     def _would_bump(self, p: np.ndarray, move: np.ndarray, robots: Sequence[Agent]) -> bool:
-        """Whether the move would bring the obstacle closer to a robot that is within `COURTESY` of
-        it (surface to surface): constant-velocity obstacles wait rather than walk into a robot."""
+        """Whether the move would bring the obstacle closer to a robot in its way within `COURTESY` of
+        it (surface to surface): ahead of it and less than `LANE` beside its path. Constant-velocity
+        obstacles wait rather than walk into a robot, and walk on past one beside their way."""
+        length = float(np.linalg.norm(move))
+        if length < 1e-12:
+            return False
+        ahead = move / length
         for a in robots:
-            q = np.asarray(a.position, dtype=float)
-            now = float(np.linalg.norm(q - p)) - a.radius - self.model.radius
-            after = float(np.linalg.norm(q - p - move)) - a.radius - self.model.radius
-            if after < COURTESY and after < now:
+            c = np.asarray(a.position, dtype=float) - p
+            size = a.radius + self.model.radius
+            now = float(np.linalg.norm(c)) - size
+            after = float(np.linalg.norm(c - move)) - size
+            along = float(c @ ahead)
+            beside = float(np.linalg.norm(c - along * ahead)) - size
+            if after < COURTESY and after < now and along > 0 and beside < LANE:
                 return True
         return False
 

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
 
 from rmc.runtime import models as md
 from rmc.runtime.agents import Agent
-from rmc.runtime.controller import _stopping_distance, approach_speed
+from rmc.runtime.controller import approach_speed
 from rmc.runtime.geometry import Box, vertices
 from rmc.runtime.planner import BRAKING, FEASIBLE, LocalPlanner, Settings
 
@@ -240,14 +241,47 @@ def test_a_turn_on_the_spot_closes_the_heading_error_at_the_turn_rate_without_ov
 @pytest.mark.parametrize("room", [0.0, 0.01, 0.12, 0.5, 3.0])
 def test_the_approach_speed_to_a_third_region_leaves_room_to_stop_short_of_it(room):
     """A robot heading toward a region it is not sent to at `approach_speed` stops within the room it
-    has (braking at its limit one period late), and no faster speed does; with no room it may not move
-    toward it at all."""
+    has (braking at its limit one period late: s·dt + s²/(2a)), and no faster speed does; with no room
+    it may not move toward it at all."""
     m, dt = md.model("quadrotor"), SET.dt
+
+    def kinematic_stop(speed):
+        return speed * dt + speed * speed / (2 * m.max_acceleration)
+
     s = approach_speed(room, m.max_acceleration, dt)
-    planner = LocalPlanner(m, None, SET)
-    assert s >= 0 and math.isclose(_stopping_distance(planner, (s, 0.0, 0.0)), room, abs_tol=1e-9)
+    assert s >= 0 and math.isclose(kinematic_stop(s), room, abs_tol=1e-9)
     assert room > 0 or s == 0
-    assert _stopping_distance(planner, (s + 1e-3, 0.0, 0.0)) > room
+    assert kinematic_stop(s + 1e-3) > room
+
+
+@pytest.mark.parametrize("name", ["holonomic", "differential_drive", "humanoid", "quadrotor"])
+@pytest.mark.parametrize("fraction", [0.0, 0.3, 0.7, 1.0])
+def test_a_braking_robot_stops_within_its_stopping_distance(name, fraction):
+    """`stopping_distance` bounds how far the closed loop gets when the robot, moving steadily, brakes
+    from the next planning period on (in every direction of the plane, and upward in 3D), and it is
+    more than the kinematic bound the tracking lag makes too short."""
+    m = md.model(name)
+    speed = fraction * m.max_speed
+    n = m.dimension
+    directions = [np.r_[math.cos(a), math.sin(a), np.zeros(n - 2)] for a in np.linspace(0, math.pi, 5)]
+    directions += [np.eye(n)[-1]] if n == 3 else []
+    for d in directions:
+        u = speed * d
+        z = md.State(tuple(np.zeros(n)), tuple(u), math.atan2(d[1], d[0]), tuple(np.zeros(n)) if n == 3 else None)
+        planner = LocalPlanner(m, None, SET)
+        planner._last = u.copy()
+        room = planner.stopping_distance(u)
+        farthest = 0.0
+        for k in range(200):
+            if k:
+                cmd = planner._brake(np.asarray(z.velocity), "test", {}, u, time.perf_counter())
+                u = cmd.velocity
+            z, path = md.advance(m, z, u, SET.dt)
+            farthest = max(farthest, float(np.max(np.linalg.norm(path, axis=1))))
+        assert float(np.linalg.norm(z.velocity)) < 1e-2 * max(m.max_speed, 1e-9)
+        assert farthest <= room + 0.02 * speed + 1e-9
+    if speed > 0:
+        assert room > speed * SET.dt + speed * speed / (2 * m.max_acceleration)
 
 
 def test_away_keeps_the_reference_off_a_region_the_robot_overlaps_but_is_not_sent_to():
