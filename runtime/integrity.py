@@ -42,7 +42,10 @@ CODE_FILES = ("__init__.py", "__main__.py")
 RUNTIME = "_rmc"
 RUNTIME_FILES = tuple(f"{RUNTIME}/{name}" for name in (
     "__init__.py", "runtime/__init__.py", "runtime/agents.py", "runtime/automaton.py", "runtime/controller.py",
-    "runtime/data/tracking_errors.json", "runtime/deadlock.py", "runtime/geometry.py", "runtime/integrity.py",
+    "runtime/data/tracking_errors.json", "runtime/deadlock.py", "runtime/geometry/__init__.py",
+    "runtime/geometry/base.py", "runtime/geometry/measures.py", "runtime/geometry/planar.py",
+    "runtime/geometry/queries.py", "runtime/geometry/sampled.py", "runtime/geometry/shapes.py",
+    "runtime/geometry/solid.py", "runtime/integrity.py",
     "runtime/iris.py", "runtime/models.py", "runtime/monitor.py", "runtime/navigable.py", "runtime/planner.py",
     "runtime/qp.py", "runtime/simulator.py", "runtime/tracking.py", "runtime/waypoints.py", "runtime/workspace.py",
     "stdlib/__init__.py", "stdlib/models.json"))

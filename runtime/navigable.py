@@ -49,7 +49,7 @@ from typing import Any, Iterable, Iterator, Sequence
 import numpy as np
 
 from . import geometry
-from .geometry import Box, Shape
+from .geometry import Box, Shape, planar, solid
 from .workspace import Workspace
 
 COPLANAR = 1e-9     # 1 − cos of the angle between two triangles on one edge below which they are one face
@@ -177,7 +177,7 @@ def _cut_edges(T: np.ndarray) -> np.ndarray:
     E[swap] = E[swap][:, ::-1]
     keys, inverse, counts = np.unique(E.reshape(-1, 6), axis=0, return_inverse=True, return_counts=True)
     summed = np.zeros((len(keys), 3))
-    np.add.at(summed, inverse.ravel(), geometry._unit_normals(T)[tri])
+    np.add.at(summed, inverse.ravel(), solid.unit_normals(T)[tri])
     inner = (counts == 2) & (np.einsum("ij,ij->i", summed, summed) > 4 - 2 * COPLANAR)
     return keys[~inner].reshape(-1, 2, 3)
 
@@ -200,7 +200,7 @@ def _sweep(T: np.ndarray, E: np.ndarray, lo: np.ndarray, hi: np.ndarray, tol: fl
     between two heights, bottom to top, the index ranges of its strips, left to right, each listing
     its cells bottom to top (in y)."""
     heights = _levels(T[:, :, 2].ravel(), lo[2], hi[2], tol)
-    N = geometry._unit_normals(T)
+    N = solid.unit_normals(T)
     faces = np.abs(N[:, 1]) > FLAT
     T, N = T[faces], N[faces]
     offset = np.einsum("ij,ij->i", N, T[:, 0])
@@ -257,7 +257,7 @@ def _strips(T: np.ndarray, N: np.ndarray, offset: np.ndarray, a: np.ndarray, b: 
     Z = np.array([s0, s0, s1, s1, (s0 + s1) / 2])
     P = T[:, :, [0, 2]]
     q = np.column_stack([X[:, 4], np.full(len(X), Z[4])])[:, None, :]
-    w = [geometry._cross(P[None, :, (k + 1) % 3], P[None, :, (k + 2) % 3], q) for k in range(3)]
+    w = [planar.cross(P[None, :, (k + 1) % 3], P[None, :, (k + 2) % 3], q) for k in range(3)]
     area = w[0] + w[1] + w[2]
     over = np.all([wk / area >= -OVER for wk in w], axis=0)          # (strips, triangles)
     # the lines as planes through the y direction

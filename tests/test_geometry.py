@@ -123,7 +123,7 @@ def test_polygon_halfspaces_and_convex_parts():
     with pytest.raises(ValueError):
         g.halfspaces(L_SHAPE)
     parts = g.convex_parts(L_SHAPE)
-    assert sum(abs(g._signed_area(p)) for p in parts) == pytest.approx(3.0)
+    assert sum(abs(g.planar._signed_area(p)) for p in parts) == pytest.approx(3.0)
 
 
 # ------------------------------------------------------------------------------- 3D golden values
@@ -142,9 +142,9 @@ def test_3d_boxes_face_edge_overlap():
     assert g.shared_boundary(a, half_face, TOL) == 0.25
     # the general (triangle surface) path agrees with the box formula
     ta = g.surface_triangles(a)
-    assert g._shared_area(ta, g.surface_triangles(face), TOL) == pytest.approx(1.0)
-    assert g._shared_area(ta, g.surface_triangles(edge), TOL) == pytest.approx(0.0, abs=1e-12)
-    assert g._shared_area(ta, g.surface_triangles(half_face), TOL) == pytest.approx(0.25)
+    assert g.solid._shared_area(ta, g.surface_triangles(face), TOL) == pytest.approx(1.0)
+    assert g.solid._shared_area(ta, g.surface_triangles(edge), TOL) == pytest.approx(0.0, abs=1e-12)
+    assert g.solid._shared_area(ta, g.surface_triangles(half_face), TOL) == pytest.approx(0.25)
 
 
 def test_polyhedron():
@@ -306,7 +306,7 @@ def test_3d_boxes_match_the_product_formula(a, b):
     assert g.interior_overlap(pa, b, TOL) == pytest.approx(expected, abs=1e-7)
     shared = g.shared_boundary(a, b, TOL)
     assert shared == g.shared_boundary(b, a, TOL)
-    assert g._shared_area(g.surface_triangles(a), g.surface_triangles(b), TOL) == pytest.approx(shared, abs=1e-9)
+    assert g.solid._shared_area(g.surface_triangles(a), g.surface_triangles(b), TOL) == pytest.approx(shared, abs=1e-9)
     assert g.shared_boundary(pa, b, TOL) == pytest.approx(shared, abs=1e-9)
 
 
@@ -330,7 +330,7 @@ def test_polygon_orientation_and_translation_invariance(poly, box, shift):
     rev = Polygon(tuple(reversed(poly.vertices)))
     area = g.measure(poly)
     tris = g.triangulate(poly)
-    assert float(np.abs(g._tri_areas(tris)).sum()) == pytest.approx(area, rel=1e-9)
+    assert float(np.abs(g.planar._tri_areas(tris)).sum()) == pytest.approx(area, rel=1e-9)
     assert g.measure(rev) == pytest.approx(area, rel=1e-12)
     ov = g.interior_overlap(poly, box, TOL)
     assert 0 <= ov <= min(area, g.measure(box)) + 1e-9

@@ -70,7 +70,7 @@ def test_the_mixed_map_has_both_kinds_and_points_in_each_region():
 
 
 def _parity_edge_by_edge(P: np.ndarray, ring: np.ndarray) -> np.ndarray:
-    """The crossing parity walked one edge at a time (the reference for `geometry._crossing_parity`)."""
+    """The crossing parity walked one edge at a time (the reference for `geometry.planar.crossing_parity`)."""
     inside = np.zeros(len(P), dtype=bool)
     for a, b in zip(ring, np.roll(ring, -1, axis=0)):
         straddle = (a[1] > P[:, 1]) != (b[1] > P[:, 1])
@@ -85,6 +85,6 @@ def test_the_crossing_parity_over_all_edges_at_once_is_the_edge_by_edge_one(work
     polygons = [r.shape for r in workspace.regions if isinstance(r.shape, geometry.Polygon)]
     for shape in polygons:
         A, B = shape._edges
-        assert np.array_equal(geometry._crossing_parity(P, A, B), _parity_edge_by_edge(P, shape._ring))
+        assert np.array_equal(geometry.planar.crossing_parity(P, A, B), _parity_edge_by_edge(P, shape._ring))
     if workspace.name == "mixed":
         assert polygons
