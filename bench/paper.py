@@ -297,9 +297,16 @@ def main(argv=None) -> int:
       "map's doorways, planned with the same local planner as the robots (reciprocal avoidance), as in the "
       "paper's experiments; *blocker*s walk to the map's narrowest passage (the thinnest region with two or "
       "more neighbours), stand there 40 s (where they stalled, when robots keep them from its middle), then "
-      "walk on at constant velocity. An obstacle stalled on its way for 3 s turns to the route leading farthest "
+      "walk on at constant velocity, waiting for a robot in their way (within 1 m ahead, less than 0.5 m beside "
+      "their path). An obstacle stalled on its way for 3 s turns to the route leading farthest "
       "from the robots. Obstacles move at 60% of the "
-      "slowest robot's top speed and are reported to the controller with a 0.1 m sensing margin.\n")
+      "slowest robot's top speed and are reported to the controller with a 0.1 m sensing margin.")
+    w("- **Changed since the runs of runtime 3daf40a** (the numbers then, for comparison): a blocker waited "
+      "for any robot within 1 m that it came closer to, also one beside its path, and robots kept to "
+      "obstacles that do not cooperate the kinematic stopping distance v²/(2a) + v·dt, about half of what "
+      "their closed loop needs. Then: Fig. 1 (c) 0 collisions, 78 of 83 deadlocks resolved, 41 goals; the "
+      "house, integrated, 2 of 2 resolved, 44 goals; the quadrotors, integrated, 14 of 14 resolved, "
+      "1 collision (a quadrotor following a blocker that stopped dead).\n")
 
     w("## Fig. 1: Example 1 four ways\n")
     w("Two holonomic robots swap G1 and G2 (`examples/example1` with `dynamic obstacles` added), and one "
