@@ -45,9 +45,11 @@ RUNTIME_FILES = tuple(f"{RUNTIME}/{name}" for name in (
     "runtime/data/tracking_errors.json", "runtime/deadlock.py", "runtime/geometry/__init__.py",
     "runtime/geometry/base.py", "runtime/geometry/measures.py", "runtime/geometry/planar.py",
     "runtime/geometry/queries.py", "runtime/geometry/sampled.py", "runtime/geometry/shapes.py",
-    "runtime/geometry/solid.py", "runtime/integrity.py",
-    "runtime/iris.py", "runtime/models.py", "runtime/monitor.py", "runtime/navigable.py", "runtime/planner.py",
-    "runtime/qp.py", "runtime/simulator.py", "runtime/tracking.py", "runtime/waypoints.py", "runtime/workspace.py",
+    "runtime/geometry/solid.py", "runtime/integrity.py", "runtime/iris.py", "runtime/models.py",
+    "runtime/monitor.py", "runtime/navigable.py", "runtime/planner.py", "runtime/qp.py",
+    "runtime/simulator/__init__.py", "runtime/simulator/cli.py", "runtime/simulator/figures.py",
+    "runtime/simulator/metrics.py", "runtime/simulator/obstacles.py", "runtime/simulator/settings.py",
+    "runtime/simulator/world.py", "runtime/tracking.py", "runtime/waypoints.py", "runtime/workspace.py",
     "stdlib/__init__.py", "stdlib/models.json"))
 MAX_FILE_BYTES = 128 * 2**20      # no data file of a package this runtime writes comes near
 MAX_ARRAY_BYTES = 128 * 2**20     # one inflated array of the automaton

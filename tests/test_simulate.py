@@ -295,12 +295,13 @@ def test_a_quadrotor_above_the_opening_descends_into_it(tmp_path):
 def test_contacts_tell_robots_from_obstacles_by_kind_not_by_name():
     """A robot named like an obstacle (`obstacle_bot`) used to have its contacts with the obstacles
     left uncounted (agents were told apart by the prefix of their names)."""
-    from rmc.runtime.simulator import _watched_pairs
+    from rmc.runtime.simulator.metrics import Body, Kind, watched_pairs
 
-    def agent(name, obstacle):
-        return (name, np.zeros(2), 0.3, 0.0, obstacle)
+    def body(name, kind):
+        return Body(name, kind, np.zeros(2), 0.3, 0.0)
 
-    agents = [agent("obstacle_bot", False), agent("blue", False), agent("obstacle1", True), agent("obstacle2", True)]
-    pairs = {(a[0], b[0]) for a, b in _watched_pairs(agents)}
+    bodies = [body("obstacle_bot", Kind.ROBOT), body("blue", Kind.ROBOT), body("obstacle1", Kind.OBSTACLE),
+              body("obstacle2", Kind.OBSTACLE)]
+    pairs = {(a.name, b.name) for a, b in watched_pairs(bodies)}
     assert pairs == {("obstacle_bot", "blue"), ("obstacle_bot", "obstacle1"), ("obstacle_bot", "obstacle2"),
                      ("blue", "obstacle1"), ("blue", "obstacle2")}
