@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import pytest
@@ -10,7 +11,7 @@ from hypothesis import given, settings, strategies as st
 from rmc.compiler.frontend.driver import load_mission
 from rmc.compiler.ir import (ENV, SYS, ActionPair, Motion, Not, RobotMotion, Spec, Var, Variable, evaluate,
                              validate)
-from rmc.compiler.passes import Inverse, default_pipeline, run_pipeline, translate_back
+from rmc.compiler.passes import default_pipeline, run_pipeline
 from rmc.compiler.passes.encode_motion import EncodeMotion
 from rmc.compiler.printers import print_ltl
 from conftest import EXAMPLES, REPO
@@ -29,17 +30,26 @@ def test_goldens_per_pass(golden, mission):
     spec = load_mission(mission).spec
     golden.check(f"passes/lower/{mission.stem}.ltl", print_ltl(spec))
     seen = []
-    spec, inverses = run_pipeline(spec, default_pipeline(),
-                                  observer=lambda p, before, after: seen.append((p.name, after)))
+    spec = run_pipeline(spec, default_pipeline(), observer=lambda p, before, after: seen.append((p.name, after)))
     assert [name for name, _ in seen] == [p.name for p in default_pipeline()] == list(spec.passes)
     for name, after in seen:
         golden.check(f"passes/{name}/{mission.stem}.ltl", print_ltl(after))
     assert validate(spec) == []
 
 
-def test_inverses_hide_added_variables():
-    inverses = (Inverse("a", hidden=("m1",)), Inverse("b", hidden=("m2",)))
-    assert translate_back({"x": True, "m1": False, "m2": True}, inverses) == {"x": True}
+def test_a_pass_that_drops_a_variable_is_refused():
+    """Every pass keeps the variables of its input under their names (a later stage's machines then
+    read in the user's names); one that does not is an internal error of the pipeline."""
+    spec = load_mission(MISSIONS[0]).spec
+
+    class Dropping:
+        name = "dropping"
+
+        def apply(self, s):
+            return dataclasses.replace(s, variables=s.variables[1:], passes=s.passes + (self.name,))
+
+    with pytest.raises(AssertionError, match="dropping"):
+        run_pipeline(spec, (Dropping(),))
 
 
 # ------------------------------------------------------------------------ encode-motion invariants
@@ -69,8 +79,8 @@ def states(spec: Spec, draw_value):
 @settings(max_examples=60, deadline=None)
 @given(spec=motions(), data=st.data())
 def test_encode_motion_means_definition_2(spec, data):
-    out, inverse = EncodeMotion().apply(spec)
-    assert inverse.hidden == () and out.passes == ("encode-motion",) and validate(out) == []
+    out = EncodeMotion().apply(spec)
+    assert out.variables == spec.variables and out.passes == ("encode-motion",) and validate(out) == []
     m = spec.motion
     adj = dict(m.adjacency)
     assert len(out.sys_safety) == len(m.robots) * len(m.regions)
@@ -128,7 +138,7 @@ def deadlock_specs(draw):
     extra = [Variable(r.blocked, ENV) for r in robots if r.blocked] + [Variable(p.blocked, ENV) for p in pairs]
     spec = Spec(spec.name, spec.variables + tuple(extra),
                 motion=Motion(robots, spec.motion.actions, spec.motion.regions, spec.motion.adjacency, pairs))
-    return EncodeMotion().apply(spec)[0]
+    return EncodeMotion().apply(spec)
 
 
 @settings(max_examples=80, deadline=None)
@@ -140,7 +150,7 @@ def test_add_deadlock_memory_means_eqs_2_to_5(spec, data, wait, detour):
     another exit remembers, in γ, the slot pointing back at α."""
     from rmc.compiler.passes.add_deadlock_memory import AddDeadlockMemory
 
-    out, inverse = AddDeadlockMemory(dead_end_wait=wait, detour=detour).apply(spec)
+    out = AddDeadlockMemory(dead_end_wait=wait, detour=detour).apply(spec)
     assert validate(out) == [] and out.passes[-1] == "add-deadlock-memory"
     if not spec.motion.deadlock_inputs:   # nothing can block: the pass changes nothing
         assert out.variables == spec.variables and out.formula_count() == spec.formula_count()
@@ -148,7 +158,8 @@ def test_add_deadlock_memory_means_eqs_2_to_5(spec, data, wait, detour):
     m = out.motion
     d = max(len(ns) for _, ns in m.adjacency)
     assert all(len(r.memory) == d for r in m.robots)
-    assert set(inverse.hidden) == {y for r in m.robots for y in r.memory} | (
+    new_names = {v.name for v in out.variables} - {v.name for v in spec.variables}
+    assert new_names == {y for r in m.robots for y in r.memory} | (
         {f"{r.name}.memory.back" for r in m.robots} if detour else set())
     added = lambda section: [f for f in out.section(section) if f.provenance.origin == "add-deadlock-memory"]
 
@@ -241,7 +252,7 @@ def test_dead_end_wait_lets_a_blocked_robot_wait_only_while_it_is_blocked(wait):
     spec = Spec("dead_end", (Variable("r.region", ENV, regions), Variable("r.blocked", ENV),
                              Variable("r.target", SYS, regions)),
                 motion=Motion((r,), (), regions, (("a", ("a", "b")), ("b", ("a", "b")))))
-    out, _ = AddDeadlockMemory(dead_end_wait=wait).apply(EncodeMotion().apply(spec)[0])
+    out = AddDeadlockMemory(dead_end_wait=wait).apply(EncodeMotion().apply(spec))
     rules = [f.expr for f in out.sys_safety if f.provenance.origin == "add-deadlock-memory"]
 
     def allowed(now: dict, then: dict) -> bool:
@@ -272,7 +283,7 @@ def test_detour_carries_the_memory_into_the_region_a_robot_backs_off_into(detour
     spec = Spec("example1", (Variable("r.region", ENV, regions), Variable("r.blocked", ENV),
                              Variable("r.target", SYS, regions)),
                 motion=Motion((r,), (), regions, adjacency))
-    out, _ = AddDeadlockMemory(detour=detour).apply(EncodeMotion().apply(spec)[0])
+    out = AddDeadlockMemory(detour=detour).apply(EncodeMotion().apply(spec))
     m = out.motion
     rules = [f.expr for f in out.sys_safety if f.provenance.origin == "add-deadlock-memory"]
     memory = out.motion.robots[0].memory

@@ -13,17 +13,16 @@ from . import ast
 from ..diagnostics import Diagnostic, DiagnosticError, Label, Reporter
 from ..ir import Spec
 from .lower import LowerOptions, Mission, lower
-from ..passes import Inverse, Observer, Pass, default_pipeline, run_pipeline
+from ..passes import Observer, Pass, default_pipeline, run_pipeline
 from .sources import Folders, read_source
 
 
 @dataclass(frozen=True)
 class Compiled:
-    """A lowered mission and the spec after the pipeline, with the pipeline's inverses."""
+    """A lowered mission and the spec after the pipeline."""
 
     mission: Mission
     spec: Spec
-    inverses: tuple[Inverse, ...]
 
     @property
     def warnings(self) -> tuple[Diagnostic, ...]:
@@ -66,5 +65,5 @@ def compile_spec(path: str | Path, options: LowerOptions = LowerOptions(),
     """Load a mission (its files confined as `load_mission` says) and run the pass pipeline (default:
     `default_pipeline()`) on its spec."""
     mission = load_mission(path, options, allow=allow)
-    spec, inverses = run_pipeline(mission.spec, default_pipeline() if passes is None else passes, observer)
-    return Compiled(mission, spec, inverses)
+    spec = run_pipeline(mission.spec, default_pipeline() if passes is None else passes, observer)
+    return Compiled(mission, spec)

@@ -1,60 +1,40 @@
 """Spec-to-spec passes and the pipeline that runs them (docs/design.md, "Passes").
 
 A pass is a frozen dataclass whose fields are its options and whose `name` is its kebab-case CLI name.
-`apply(spec) -> (spec', inverse)`: `inverse` translates valuations of the new spec's variables back to
-the old spec's (hiding the variables the pass added), so strategies and counterexamples can be shown
-in the user's names. A pipeline is a tuple of passes; observers are callbacks run after each pass.
+`apply(spec) -> spec'`: the new spec keeps every variable of the old one under its name and records the
+pass in `spec.passes`; what a pass adds carries the pass's name in its provenance. A pipeline is a tuple
+of passes; observers are callbacks run after each pass.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable, Mapping, Protocol, Sequence
+from typing import Callable, Protocol, Sequence
 
 from ..ir import Spec, validate
-
-
-@dataclass(frozen=True, slots=True)
-class Inverse:
-    """Maps a valuation of a pass's output spec back to its input spec: added variables are hidden."""
-
-    pass_name: str
-    hidden: tuple[str, ...] = ()
-
-    def translate(self, valuation: Mapping[str, object]) -> dict[str, object]:
-        return {k: v for k, v in valuation.items() if k not in self.hidden}
 
 
 class Pass(Protocol):
     name: str
 
-    def apply(self, spec: Spec) -> tuple[Spec, Inverse]: ...
+    def apply(self, spec: Spec) -> Spec: ...
 
 
 Observer = Callable[[Pass, Spec, Spec], None]
 
 
-def run_pipeline(spec: Spec, passes: Sequence[Pass], observer: Observer | None = None,
-                 ) -> tuple[Spec, tuple[Inverse, ...]]:
-    """Run passes in order; each output is checked to be a well-formed GR(1) spec."""
-    inverses = []
+def run_pipeline(spec: Spec, passes: Sequence[Pass], observer: Observer | None = None) -> Spec:
+    """Run passes in order; each output is checked to be a well-formed GR(1) spec that keeps every
+    variable of its input."""
     for p in passes:
         before = spec
-        spec, inverse = p.apply(before)
+        spec = p.apply(before)
         problems = validate(spec)
         assert not problems, f"pass {p.name} produced an ill-formed spec: {problems[:3]}"
-        inverses.append(inverse)
+        kept = {v.name for v in spec.variables}
+        assert all(v.name in kept for v in before.variables), f"pass {p.name} dropped a variable"
         if observer is not None:
             observer(p, before, spec)
-    return spec, tuple(inverses)
-
-
-def translate_back(valuation: Mapping[str, object], inverses: Sequence[Inverse]) -> dict[str, object]:
-    """Replay the inverses of a pipeline backwards over a valuation of its final spec."""
-    out = dict(valuation)
-    for inverse in reversed(inverses):
-        out = inverse.translate(out)
-    return out
+    return spec
 
 
 BASELINES = ("separation",)

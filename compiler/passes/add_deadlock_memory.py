@@ -41,9 +41,9 @@ A mission without deadlock inputs (deadlock resolution off) passes through uncha
 ...                      Variable("r.target", SYS, regions)),
 ...             motion=Motion(robots=(RobotMotion("r", "r.region", "r.target", "r.blocked"),),
 ...                           regions=regions, adjacency=(("a", ("a", "b")), ("b", ("a", "b")))))
->>> out, inverse = AddDeadlockMemory().apply(spec)
->>> out.motion.robots[0].memory, inverse.hidden
-(('r.memory.0', 'r.memory.1'), ('r.memory.0', 'r.memory.1'))
+>>> out = AddDeadlockMemory().apply(spec)
+>>> out.motion.robots[0].memory, [v.name for v in out.variables if v not in spec.variables]
+(('r.memory.0', 'r.memory.1'), ['r.memory.0', 'r.memory.1'])
 >>> {k: v for k, v in out.formula_count().items() if v}
 {'env_liveness': 1, 'sys_init': 2, 'sys_safety': 12}
 """
@@ -55,7 +55,6 @@ from itertools import combinations
 
 from ..ir import (SYS, And, Eq, Expr, Formula, Iff, Implies, Motion, Next, Not, Provenance,
                   RobotMotion, Spec, Var, Variable, conj, disj)
-from . import Inverse
 
 NAME = "add-deadlock-memory"
 
@@ -126,10 +125,10 @@ class AddDeadlockMemory:
     detour: bool = False
     name: str = NAME
 
-    def apply(self, spec: Spec) -> tuple[Spec, Inverse]:
+    def apply(self, spec: Spec) -> Spec:
         m = spec.motion
         if not m.deadlock_inputs:
-            return replace(spec, passes=spec.passes + (self.name,)), Inverse(self.name)
+            return replace(spec, passes=spec.passes + (self.name,))
         d = m.slot_count
         robots = tuple(replace(r, memory=memory_names(r.name, d)) for r in m.robots)
         m = replace(m, robots=robots)
@@ -234,4 +233,4 @@ class AddDeadlockMemory:
         out = spec.with_variables(new_vars).with_added(
             env_safety=env_safety, env_liveness=env_liveness, sys_init=sys_init, sys_safety=sys_safety)
         out = replace(out, motion=m, passes=out.passes + (self.name,))
-        return out, Inverse(self.name, hidden=tuple(v.name for v in new_vars))
+        return out

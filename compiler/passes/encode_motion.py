@@ -16,7 +16,7 @@ env safety □(a ∧ d ⇒ ○d), □(¬a ∧ ¬d ⇒ ¬○d) and env liveness
 >>> spec = Spec("tiny", (Variable("r.region", ENV, regions), Variable("r.target", SYS, regions)),
 ...             motion=Motion(robots=(RobotMotion("r", "r.region", "r.target"),), regions=regions,
 ...                           adjacency=(("a", ("a", "b")), ("b", ("a", "b")))))
->>> out, _ = EncodeMotion().apply(spec)
+>>> out = EncodeMotion().apply(spec)
 >>> {k: v for k, v in out.formula_count().items() if v}
 {'env_safety': 4, 'env_liveness': 1, 'sys_safety': 2}
 """
@@ -26,14 +26,13 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from ..ir import (And, Eq, Formula, Implies, Next, Not, Or, Provenance, Spec, Var, conj, disj)
-from . import Inverse
 
 
 @dataclass(frozen=True, slots=True)
 class EncodeMotion:
     name: str = "encode-motion"
 
-    def apply(self, spec: Spec) -> tuple[Spec, Inverse]:
+    def apply(self, spec: Spec) -> Spec:
         m = spec.motion
         env_safety: list[Formula] = []
         sys_safety: list[Formula] = []
@@ -71,4 +70,4 @@ class EncodeMotion:
                 prov(f"{action.name} completes unless withdrawn (ψg, Def. 2)")))
 
         out = spec.with_added(env_safety=env_safety, sys_safety=sys_safety, env_liveness=env_liveness)
-        return replace(out, passes=out.passes + (self.name,)), Inverse(self.name)
+        return replace(out, passes=out.passes + (self.name,))

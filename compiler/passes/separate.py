@@ -14,9 +14,9 @@ spec lowered without deadlock inputs (deadlock resolution off).
 >>> spec = Spec("tiny", (Variable("r.region", ENV, regions), Variable("r.target", SYS, regions)),
 ...             motion=Motion(robots=(RobotMotion("r", "r.region", "r.target"),), regions=regions,
 ...                           adjacency=(("a", ("a", "b")), ("b", ("a", "b")))))
->>> out, inverse = Separate(obstacles=1).apply(spec)
->>> [v.name for v in out.inputs], inverse.hidden
-(['r.region', 'obstacle.1.region'], ('obstacle.1.region',))
+>>> out = Separate(obstacles=1).apply(spec)
+>>> [v.name for v in out.inputs]
+['r.region', 'obstacle.1.region']
 >>> {k: v for k, v in out.formula_count().items() if v}
 {'env_init': 1, 'env_safety': 1, 'sys_safety': 1}
 """
@@ -27,7 +27,6 @@ from dataclasses import dataclass, replace
 from itertools import combinations
 
 from ..ir import ENV, And, Eq, Formula, Implies, Next, Not, Provenance, Spec, Variable, conj, disj
-from . import Inverse
 
 
 def obstacle_region(i: int) -> str:
@@ -39,7 +38,7 @@ class Separate:
     obstacles: int = 0
     name: str = "separate"
 
-    def apply(self, spec: Spec) -> tuple[Spec, Inverse]:
+    def apply(self, spec: Spec) -> Spec:
         m = spec.motion
         assert not m.deadlock_inputs, "the separation baseline runs without deadlock inputs"
 
@@ -64,5 +63,4 @@ class Separate:
                                       prov(f"{a} and {b} are never in the same region (Fig. 1a)")))
         out = spec.with_variables(new_vars).with_added(env_init=env_init, env_safety=env_safety,
                                                        sys_safety=sys_safety)
-        return (replace(out, passes=out.passes + (self.name,)),
-                Inverse(self.name, hidden=tuple(v.name for v in new_vars)))
+        return replace(out, passes=out.passes + (self.name,))
