@@ -139,6 +139,12 @@ def encode_spec(spec: Spec) -> Spec:
     return replace(spec, variables=tuple(variables), **sections)
 
 
+def boolean_spec(spec: Spec) -> Spec:
+    """The spec the BDD game is built on: `spec` itself when every variable is Boolean, else its
+    binary encoding (`encode_spec`)."""
+    return spec if all(v.is_bool for v in spec.variables) else encode_spec(spec)
+
+
 def encode_valuation(spec: Spec, valuation: Mapping[str, object]) -> dict[str, bool]:
     """Bits of a valuation of `spec`'s variables (Booleans map to bool, enumerations to a value)."""
     bits: dict[str, bool] = {}

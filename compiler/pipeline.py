@@ -5,7 +5,9 @@
     print(result.package, result.timings)
 
 Stages, each timed in `timings` and announced through one `progress(stage, message)` callback:
-`front` (read, parse, lower, run the passes: `driver.compile_spec`), `revise` (Algorithm 1,
+`front` (read, parse, lower, run the passes: `driver.compile_spec`), `encode` (the binary encoding of
+the enumerations the BDD game of Algorithm 1 is built on, `encoding.boolean_spec`; skipped when the
+revision comes from the cache), `revise` (Algorithm 1,
 `revise.revise`, ending with one more solve of the revised spec that extracts the strategy when one is
 wanted; replayed from the stage cache when an entry matches, `compiler.cache`), `check` (the
 independent checkers on every extracted machine) and `package` (`codegen.write_package`). `rmc check`,
@@ -24,6 +26,7 @@ from .cache import Cache, Record, revision_key
 from .diagnostics import Diagnostic, DiagnosticError
 from .frontend.driver import Compiled, compile_spec
 from .frontend.lower import LowerOptions
+from .ir import Spec
 from .passes import BASELINES, default_pipeline
 from .revision.revise import DEFAULT_MAX_ITERATIONS, Revision, StaleRevision, replay, revise
 from .synth.machine import MAX_STATES
@@ -118,6 +121,7 @@ class Result:
     """What `compile` made: every stage's artifact, the time each took, and which came from the cache."""
 
     compiled: Compiled                   # the mission and its spec after the passes
+    encoded: Spec | None                 # its binary encoding (None when the revision came from the cache)
     revision: Revision                   # `revision.synthesis.strategy` is the checked strategy
     checks: dict                         # the checkers' fields (`check_machines`)
     package: Path | None                 # the package project; None when unrealizable
@@ -154,6 +158,7 @@ class Pipeline:
         self.mission = Path(self.mission)
         self._front: Compiled | None = None
         self._revision: Revision | None = None
+        self._encoded: Spec | None = None
         self._checks: tuple[Revision, dict] | None = None   # the last revision checked, its fields
 
     def say(self, stage: str, message: str) -> None:
@@ -178,6 +183,20 @@ class Pipeline:
                                        allow=Folders.of(o.allow))
             self._timed("front", t0)
         return self._front
+
+    @property
+    def encoded(self) -> Spec:
+        """The spec after the passes in binary encoding (`encoding.boolean_spec`): the game Algorithm 1
+        solves is built on it."""
+        if self._encoded is None:
+            from .encoding import boolean_spec
+
+            spec = self.front.spec
+            t0 = time.perf_counter()
+            self._encoded = boolean_spec(spec)
+            self.say("encode", f"{len(spec.variables)} variables as {len(self._encoded.variables)} Boolean ones")
+            self._timed("encode", t0)
+        return self._encoded
 
     def revision(self, *, strategy: bool = False) -> Revision:
         """Algorithm 1 on the mission (one solve when it is realizable as it is); with `strategy`, its
@@ -223,7 +242,8 @@ class Pipeline:
 
     def _revise(self, solve: dict) -> Revision:
         o = self.options
-        return revise(self.front.spec, max_iterations=o.max_iterations, weaken=o.weaken, **solve)
+        return revise(self.front.spec, max_iterations=o.max_iterations, weaken=o.weaken, boolean=self.encoded,
+                      **solve)
 
     def _replay(self, record: Record, solve: dict) -> Revision:
         return replay(self.front.spec, record.assumptions, realizable_before=record.realizable_before,
@@ -270,7 +290,8 @@ class Pipeline:
 
     def result(self, package: Path | None = None) -> Result:
         revision = self.revision()
-        return Result(self.front, revision, self.checks(revision), package, dict(self.timings), tuple(self.reused))
+        return Result(self.front, self._encoded, revision, self.checks(revision), package, dict(self.timings),
+                      tuple(self.reused))
 
 
 def compile(mission: str | Path, out: str | Path = "build", options: Options = Options(), *,

@@ -46,7 +46,9 @@ def test_compile_returns_every_stage_and_reports_progress_through_one_callback(t
     assert result.package == tmp_path / "out" / "corridor_controller" and (result.package / "pyproject.toml").is_file()
     assert result.revision.assumptions and result.strategy is not None
     assert result.checks["strategy_checked"] is True
-    assert set(result.timings) == {"front", "revise", "check", "package"}
+    assert set(result.timings) == {"front", "encode", "revise", "check", "package"}
+    assert result.encoded is not None and all(v.is_bool for v in result.encoded.variables)
+    assert any(stage == "encode" for stage, _ in heard)
     assert [stage for stage, _ in heard][0] == "front" and [stage for stage, _ in heard][-1] == "package"
     assert any(stage == "revise" and "iteration" in message for stage, message in heard)
     assert result.reused == ()

@@ -194,12 +194,12 @@ class _Game:
     environment safety, each translated once, so every iteration and every pruning trial solves in the
     same manager."""
 
-    def __init__(self, spec: Spec, robotics_init: bool):
-        from ..encoding import encode_spec
+    def __init__(self, spec: Spec, robotics_init: bool, boolean: Spec | None = None):
+        from ..encoding import boolean_spec
         from ..synth.bdd import Game
 
         self.spec = spec
-        self.boolean = spec if all(v.is_bool for v in spec.variables) else encode_spec(spec)
+        self.boolean = boolean if boolean is not None else boolean_spec(spec)
         self.game = Game.build(self.boolean)
         self.robotics_init = robotics_init
         self.parts: dict[Assumption, object] = {}
@@ -589,16 +589,17 @@ def _with_assumptions(spec: Spec, assumptions, texts: Callable[[Assumption], str
 def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEFAULT_MAX_ITERATIONS,
            prune: bool = True, weaken: bool = True, progress: Progress | None = None,
            describe: Callable[[Assumption], str] | None = None, strategy: bool = False,
-           max_states: int = MAX_STATES, max_edges: int = MAX_EDGES) -> Revision:
+           max_states: int = MAX_STATES, max_edges: int = MAX_EDGES, boolean: Spec | None = None) -> Revision:
     """Run Algorithm 1 on `spec` (after the pass pipeline), then prune (`prune`) and weaken (`weaken`)
-    the assumptions. `describe` gives each kept assumption the note of its provenance (the English
+    the assumptions; the game is built on `boolean`, the spec's binary encoding (`encoding.boolean_spec`,
+    computed here when not given). `describe` gives each kept assumption the note of its provenance (the English
     sentence); `progress` receives one line per step. The revised spec is solved once more in a
     fresh manager (`Revision.synthesis`); with `strategy` that solve also extracts the strategy, with
     recovery from the mined assumptions (`synthesize(..., strategy=True, recover=...)`, which raises
     `MachineTooLarge` beyond `max_states` or `max_edges`)."""
     t0 = time.perf_counter()
     say = progress or (lambda _msg: None)
-    game = _Game(spec, robotics_init)
+    game = _Game(spec, robotics_init, boolean)
     solution = game.solve([], complete=True)
     realizable_before = solution.realizable
     say("realizable" if solution.realizable else "unrealizable: mining deadlock assumptions")

@@ -68,11 +68,11 @@ def synthesize(spec: Spec, *, robotics_init: bool = False, strategy: bool = Fals
     `recover` names env safety formulas of `spec` whose violation the strategy should also answer
     where it can (recovery, see `SymbolicStrategy`); the machine then has `recovery` set.
     """
-    from ..encoding import encode_spec
+    from ..encoding import boolean_spec
     from .bdd import Game
     from .gr1 import solve
 
-    boolean = spec if all(v.is_bool for v in spec.variables) else encode_spec(spec)
+    boolean = boolean_spec(spec)
     t0 = time.perf_counter()
     game = Game.build(boolean)
     t1 = time.perf_counter()
