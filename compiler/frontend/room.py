@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...runtime import geometry as geo
+from ...runtime.geometry.planar import segment_distances
 from ...runtime.workspace import Workspace
 
 
@@ -97,7 +98,7 @@ class Room:
         for o in obstacles:
             D = np.minimum(D, np.maximum(-geo.boundary_distances(o, P), 0.0))
         if walls is not None and len(walls[0]):
-            D = np.minimum(D, _segment_distances(P, *walls).min(axis=1))
+            D = np.minimum(D, segment_distances(P, *walls).min(axis=1))
         return D
 
     def walls(self) -> tuple[np.ndarray, np.ndarray]:
@@ -106,15 +107,6 @@ class Room:
         if self._walls is None:
             self._walls = _union_boundary([r.shape for r in self.ws.regions], self.tol)
         return self._walls
-
-
-def _segment_distances(P: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """(m, s) distances from the points P to the segments A[k]B[k]."""
-    d = B - A
-    length2 = np.einsum("ij,ij->i", d, d)
-    R = P[:, None, :] - A[None, :, :]
-    t = np.clip(np.einsum("mki,ki->mk", R, d) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)
-    return np.linalg.norm(R - t[..., None] * d[None], axis=-1)
 
 
 def _union_boundary(shapes: list[geo.Shape], tol: float) -> tuple[np.ndarray, np.ndarray]:

@@ -9,8 +9,8 @@ from .base import DEFAULT_TOL, negligible
 from .planar import _polygon_overlap, _shared_length
 from .solid import _convex_overlap, _shared_area
 from .shapes import Box, Mesh, Shape
-from .queries import (_ring_of, bounding_box, contains_points, extent, halfspaces, is_convex, measure, surface_triangles,
-                      vertices)
+from .queries import (_ring_of, bounding_box, contains_points, extent, halfspaces, is_convex, measure,
+                      surface_triangles, vertices)
 from .sampled import _sampled_outside, _sampled_overlap
 
 

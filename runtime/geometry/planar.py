@@ -215,7 +215,7 @@ def crossing_parity(P: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return np.logical_xor.reduce(straddle & (P[:, 0][:, None] < x), axis=1)
 
 
-def _segment_distances(P: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+def segment_distances(P: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """(m, s) distances from points P to segments A[k]B[k] (any dimension)."""
     d = B - A
     L2 = np.einsum("ij,ij->i", d, d)

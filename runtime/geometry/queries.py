@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 
 from .base import DEFAULT_TOL, Degeneracy, negligible
-from .planar import (_on_one_line, _ring_is_convex, _segment_distances, _self_intersection, _signed_area, _tri_areas,
-                     _triangulate_ring, crossing_parity)
+from .planar import (_on_one_line, _ring_is_convex, _self_intersection, _signed_area, _tri_areas, _triangulate_ring,
+                     crossing_parity, segment_distances)
 from .solid import _mesh_problem, _signed_volume, _triangle_distances, _winding_numbers
 from .shapes import Box, ConvexPolyhedron, Mesh, Polygon, Shape
 
@@ -178,7 +178,7 @@ def contains_points(shape: Shape, points: Any, tol: float = DEFAULT_TOL) -> np.n
         if len(shape._ring) < 2:
             return np.zeros(len(P), dtype=bool)
         A, B = shape._edges
-        return (_segment_distances(P, A, B).min(axis=1) <= tol) | crossing_parity(P, A, B)
+        return (segment_distances(P, A, B).min(axis=1) <= tol) | crossing_parity(P, A, B)
     if isinstance(shape, ConvexPolyhedron):
         if shape._hull is None:
             return np.zeros(len(P), dtype=bool)
@@ -209,11 +209,11 @@ def boundary_distances(shape: Shape, points: Any) -> np.ndarray:
     if isinstance(shape, Polygon) and len(shape._ring) >= 2:
         # the distance to the edges once, for the sign as well (`contains_points` with tol 0)
         A, B = shape._edges
-        d = _segment_distances(P, A, B).min(axis=1)
+        d = segment_distances(P, A, B).min(axis=1)
         return np.where((d <= 0.0) | crossing_parity(P, A, B), d, -d)
     if shape.dim == 2:
         ring = _ring_of(shape)
-        d = _segment_distances(P, ring, np.roll(ring, -1, axis=0)).min(axis=1)
+        d = segment_distances(P, ring, np.roll(ring, -1, axis=0)).min(axis=1)
     else:
         d = _triangle_distances(P, surface_triangles(shape))
     return np.where(contains_points(shape, P, 0.0), d, -d)

@@ -10,7 +10,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .base import Degeneracy, Vector, _CHUNK, _frozen_array
-from .planar import _clip_convex, _convex_area, _segment_distances, _signed_area
+from .planar import _clip_convex, _convex_area, _signed_area, segment_distances
 
 
 class _Hull(NamedTuple):
@@ -157,7 +157,7 @@ def _triangle_distances(P: np.ndarray, T: np.ndarray) -> np.ndarray:
             a, b = T[None, :, k], T[None, :, (k + 1) % 3]
             inside &= np.einsum("mti,ti->mt", np.cross(b - a, foot - a), n) >= 0
         plane = np.where(inside & (n2 > 0), np.abs(h) * np.sqrt(n2), np.inf)
-        seg = _segment_distances(Q, edges_a, edges_b).reshape(len(Q), 3, len(T)).min(axis=1)
+        seg = segment_distances(Q, edges_a, edges_b).reshape(len(Q), 3, len(T)).min(axis=1)
         out[s:s + rows] = np.minimum(plane, seg).min(axis=1)
     return out
 
