@@ -161,7 +161,7 @@ PROPOSITIONS_HEADER = ("| dynamic obstacles | rmc propositions (paper's count) |
 
 def compile_row(name: str, s: dict) -> str:
     """A row of Fig. 1's compile table from an `rmc compile --json` summary; every column but the
-    last (seconds) is deterministic (`tests/test_docs_tables.py`)."""
+    last (seconds) is deterministic (`tests/docs/test_docs_tables.py`)."""
     return (f"| {name} | {s['strategy_states']:,} | {s['strategy_transitions']:,} | {s['memory_propositions']} | "
             f"{s['process_seconds']} |")
 

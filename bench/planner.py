@@ -11,7 +11,7 @@
 Medians in milliseconds over `--repeats` solves (default 200) of the fast paths and `--ref-repeats`
 (default 200 for the QP, and 20 for the IRIS reference, which takes a second or so per call).
 `--markdown` prints the table of docs/planner.md ("## Benchmark"); its label and target columns are
-fixed (`ROWS`) and `tests/test_docs_planner.py` compares them with the docs.
+fixed (`ROWS`) and `tests/docs/test_docs_planner.py` compares them with the docs.
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ of obstacles, so it is built and revised once.
 
 `--markdown` prints the table as docs/deadlock.md has it. The counts need only the front end (a
 second for all rows); the realizability columns need a revision of rmc's spec and one synthesis per
-baseline, which `--no-synthesis` leaves out (printed as `-`). `tests/test_docs_bench_tables.py`
+baseline, which `--no-synthesis` leaves out (printed as `-`). `tests/docs/test_docs_bench_tables.py`
 recomputes the columns and compares them with the docs.
 """
 

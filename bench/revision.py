@@ -7,7 +7,7 @@ For each mission (default: `tests/data/corridor` with and without obstacles and 
 this process: realizability before and after Algorithm 1, the mined assumptions (`never` / `again`),
 the iterations, the forbidden fraction and the revision time. `--markdown` prints the table as
 docs/deadlock.md has it; every column but the time is deterministic, and
-`tests/test_docs_tables.py` recomputes them for the small missions and compares with the docs.
+`tests/docs/test_docs_tables.py` recomputes them for the small missions and compares with the docs.
 
 `--rules` compares Eq. (2) with the dead-end wait (`--dead-end-wait`) and the detour (`--detour`) on the
 corridor and on the missions of `bench/paper.py` (the table of docs/deadlock.md, "The detour").
@@ -76,7 +76,7 @@ def _verdict(ok: bool) -> str:
 
 
 def row(r: dict) -> str:
-    """One row of the table; the deterministic columns come first (see `tests/test_docs_tables.py`)."""
+    """One row of the table; the deterministic columns come first (see `tests/docs/test_docs_tables.py`)."""
     what = MISSIONS.get(r["mission"])
     name = f"`{r['mission']}`" + (f" ({what})" if what else "")
     return (f"| {name} | {_verdict(r['before'])} | {_verdict(r['after'])} | {r['mined']} ({r['never']} / "

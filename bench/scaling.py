@@ -26,7 +26,7 @@ the ratio of the two, measured side by side.
 
 Each row is printed as one JSON object when it is measured; `--markdown` prints the table of
 docs/deadlock.md instead (the columns of `--against`, and of slugs, only when they are measured).
-Times, nodes and memory vary from run to run; `tests/test_docs_bench_tables.py` recomputes the other
+Times, nodes and memory vary from run to run; `tests/docs/test_docs_bench_tables.py` recomputes the other
 columns of the one-robot rows and compares them with the docs.
 """
 

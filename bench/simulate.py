@@ -16,7 +16,7 @@ worktree of an earlier commit checked out as DIR/rmc), alternating the two `--re
 reports the median wall times side by side. `--quick` runs 10 simulated seconds per example.
 
 `--markdown` prints the table of docs/controller.md ("Speed"); its columns example, robots,
-obstacles, simulated s and steps are fixed (`RUNS`) and `tests/test_bench_simulate.py` compares them
+obstacles, simulated s and steps are fixed (`RUNS`) and `tests/runtime/test_bench_simulate.py` compares them
 with the docs. Times vary from run to run and machine to machine.
 """
 

@@ -164,7 +164,7 @@ def test_the_action_protocol(c):
 
 class SimulatedRobots:
     """The `robot` interface of the control loop in docs/controller.md, over an ideal drive per robot
-    (`tests/test_tracking.IdealDrive`): garbage is seen by bot1 from 2 s to 12 s, an action completes 1 s
+    (`tests/runtime/test_tracking.IdealDrive`): garbage is seen by bot1 from 2 s to 12 s, an action completes 1 s
     after it is started."""
 
     def __init__(self, c):

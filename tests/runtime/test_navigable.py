@@ -18,7 +18,7 @@ from rmc.runtime.geometry import Box, ConvexPolyhedron, Polygon
 from rmc.runtime.navigable import Blocked
 from rmc.runtime.workspace import Obstacle, Region, Workspace
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 MAPS = sorted(REPO.glob("examples/*/*.rmap")) + sorted(REPO.glob("tests/data/maps/*.rmap"))
 
 

@@ -24,7 +24,7 @@ from rmc.compiler.frontend.parser.errors import diagnose
 from rmc.compiler.frontend.parser.forms import (CONDITION_FORMS, FORMULA_FORMS, MAP_FORMS, MISSION_FORMS,
                                                 MISTAKES)
 
-GOLDEN = Path(__file__).resolve().parent / "golden" / "parse"
+GOLDEN = Path(__file__).resolve().parents[1] / "golden" / "parse"
 CASES = sorted(p.name for p in GOLDEN.iterdir() if p.suffix in (".rml", ".rmap"))
 
 
@@ -82,7 +82,7 @@ def test_rml_md_examples_are_verbatim(shared):
 
 
 def test_examples_parse():
-    root = Path(__file__).resolve().parent.parent / "examples"
+    root = Path(__file__).resolve().parents[2] / "examples"
     files = sorted(root.glob("*/*.rml")) + sorted(root.glob("*/*.rmap"))
     for f in files:
         parse(f.read_text(encoding="utf-8"), "mission" if f.suffix == ".rml" else "map", str(f))

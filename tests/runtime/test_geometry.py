@@ -15,7 +15,7 @@ from hypothesis import given, settings, strategies as st
 from rmc.runtime import geometry as g
 from rmc.runtime.geometry import Box, ConvexPolyhedron, Mesh, Polygon
 
-MESHES = Path(__file__).resolve().parent / "data" / "meshes"
+MESHES = Path(__file__).resolve().parents[1] / "data" / "meshes"
 TOL = 1e-9
 
 L_SHAPE = Polygon(((0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)))

@@ -14,7 +14,7 @@ from rmc.compiler.frontend.sources import Folders
 from rmc.runtime import geometry as geo
 from rmc.runtime.workspace import Workspace
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 MAPS = Path("tests/data/maps")           # relative to REPO: diagnostics show stable paths
 CASES = Path("tests/golden/maps")
 

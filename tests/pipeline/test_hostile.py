@@ -13,7 +13,7 @@ import pytest
 from rmc.compiler.cli import MAX_ERRORS_SHOWN, main
 from rmc.compiler.frontend.sources import MAX_TEXT_BYTES
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 EXAMPLE1 = REPO / "examples" / "example1"
 SECRET = "top-secret-line"
 

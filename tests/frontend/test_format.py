@@ -16,7 +16,7 @@ from rmc.compiler.frontend.parser import parse_map, parse_mission
 from rmc.compiler.frontend.parser.forms import MISSION_FORMS
 from rmc.compiler.frontend.parser.limits import MAX_NUMBER
 
-GOLDEN = Path(__file__).resolve().parent / "golden"
+GOLDEN = Path(__file__).resolve().parents[1] / "golden"
 FORMAT_CASES = sorted(p.name for p in (GOLDEN / "format").iterdir()
                       if p.suffix in (".rml", ".rmap") and ".fmt." not in p.name)
 VALID_PARSE_CASES = sorted(p for p in (GOLDEN / "parse").iterdir()
