@@ -6,7 +6,7 @@ wall time and peak memory.
 Each case writes its files into a fresh temporary folder, runs one command (`python -m rmc ...` or a
 short Python program that uses a compiled package) with a 10 s limit, and is judged: the expected exit
 code, the expected words in its output, no traceback, no internal error (E9999), under 1 GB of peak
-memory. The table it prints is the evidence that each case is handled; tests/test_hostile*.py keep the
+memory. The table it prints is the evidence that each case is handled; the tests/*/test_hostile*.py keep the
 same cases as regression tests.
 """
 
