@@ -62,8 +62,7 @@ def motions_never_complete(monkeypatch):
     apply = EncodeMotion.apply
 
     def without_completion(self, spec):
-        out, inverse = apply(self, spec)
-        return replace(out, env_liveness=spec.env_liveness), inverse
+        return replace(apply(self, spec), env_liveness=spec.env_liveness)
 
     monkeypatch.setattr(EncodeMotion, "apply", without_completion)
 
