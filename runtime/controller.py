@@ -767,8 +767,11 @@ class Controller:
             t1 = _time.perf_counter()
             static = self.static_pieces(planner, p, region, target)
             neighbours = [agents[n] for n in self.robots if n != r.name] + cooperative
-            room = planner.stopping_distance(o.velocity)
-            obstacles = [replace(x, radius=x.radius + room, height=x.height + 2 * room * (p.size == 3)) for x in others]
+            obstacles = []
+            if others:       # the table of stopping distances is built on first use, only where needed
+                room = planner.stopping_distance(o.velocity)
+                obstacles = [replace(x, radius=x.radius + room, height=x.height + 2 * room * (p.size == 3))
+                             for x in others]
             away = self._away(planner, p, region, target)
             t2 = _time.perf_counter()
             cmd = planner.step(o.state, aim, neighbours, obstacles, static=static, away=away)

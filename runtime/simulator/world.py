@@ -71,7 +71,7 @@ class _Sensors:
     `sensor_on`."""
 
     def __init__(self, pkg: Package, rng: np.random.Generator, settings: SimulationSettings):
-        self.rng, self.settings = rng, settings
+        self.pkg, self.rng, self.settings = pkg, rng, settings
         self.value = ({(r.name, s): False for r in pkg.robots for s, _v in r.sensors}
                       | {("", s): False for s, _v in pkg.sensors})
         self.switch = {k: float(rng.exponential(settings.sensor_off)) for k in sorted(self.value)}
@@ -83,7 +83,9 @@ class _Sensors:
                 mean = self.settings.sensor_on if self.value[key] else self.settings.sensor_off
                 self.switch[key] = t + float(self.rng.exponential(mean))
 
-    def of(self, robot: str, names) -> dict[str, bool]:
+    def of(self, robot: str) -> dict[str, bool]:
+        """A robot's sensors, or the global ones for the robot name ""."""
+        names = self.pkg.robot(robot).sensors if robot else self.pkg.sensors
         return {s: self.value[(robot, s)] for s, _v in names}
 
 
@@ -163,8 +165,8 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
         sensors.step(t)
         obs = Observation(t, {n: RobotObservation(
             states[n].position, states[n].velocity, states[n].heading, states[n].acceleration,
-            sensors.of(n, pkg.robot(n).sensors), actions.of(n)) for n in names},
-            tuple(o.agent(settings.sensing_margin) for o in obstacles), sensors.of("", pkg.sensors))
+            sensors.of(n), actions.of(n)) for n in names},
+            tuple(o.agent(settings.sensing_margin) for o in obstacles), sensors.of(""))
         t0 = clock()
         cmd = ctl.step(obs)
         spent["controller"] += clock() - t0
