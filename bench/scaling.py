@@ -16,8 +16,8 @@ when it is on the robot must reach the first cell infinitely often) or not.
 
 Each row runs `rmc check FILE --json` as a separate process with a timeout and reports what the
 revision needs: propositions (bits of the spec), iterations, mined assumptions, revision seconds,
-the seconds of one synthesis of the final revised spec (the ratio of the two is what the revision
-costs beyond solving once), the peak number of live BDD nodes, the process's peak memory and its wall
+the seconds of one synthesis of the final revised spec from scratch (`rmc export --revised`, then
+`rmc synth`; the ratio of the two is what the revision costs beyond solving once), the peak number of live BDD nodes, the process's peak memory and its wall
 time. With `SLUGS=/path/to/slugs` set, slugs decides the exported revised spec right after
 (`rmc export --revised`), and the row gets slugs's time and the ratio rmc/slugs of the synthesis.
 `--against DIR` runs every row a second time, right after, with another rmc (DIR holds an `rmc`
@@ -141,8 +141,10 @@ def measure(family: Family, timeout: float, slugs: str | None, against: str | No
         (folder / f"{family.kind}{family.size}.rmap").write_text(family.map_text(), encoding="utf-8")
         mission = folder / "scaling.rml"
         mission.write_text(family.mission_text(), encoding="utf-8")
+        # a cache of the row's own: the check revises afresh, the export after it reuses the revision
+        env = {**os.environ, "RMC_CACHE_DIR": str(folder / "cache")}
         code, out, wall, peak = run_process([sys.executable, "-m", "rmc", "check", str(mission), "--json"],
-                                            folder, timeout)
+                                            folder, timeout, env)
         row.update(wall_seconds=round(wall, 2), peak_rss_mib=round(peak / 2**20))
         if code is None:
             row["status"] = f"timeout ({timeout:g} s)"
@@ -155,15 +157,17 @@ def measure(family: Family, timeout: float, slugs: str | None, against: str | No
         row.update(status="realizable" if summary.get("realizable") else "unrealizable",
                    propositions=summary["propositions"]["total"], iterations=summary.get("iterations", 0),
                    revisions=summary.get("revisions", 0), revision_seconds=summary.get("revision_seconds"),
-                   synthesis_seconds=summary.get("seconds"), bdd_nodes_peak=summary.get("bdd_nodes_peak"))
+                   bdd_nodes_peak=summary.get("bdd_nodes_peak"))
         if summary.get("problem"):
             row["status"] = summary["problem"].splitlines()[0][:120]
+        if summary.get("realizable"):
+            row["synthesis_seconds"] = _one_synthesis(mission, folder, timeout, env)
         if row.get("revision_seconds") is not None and row.get("synthesis_seconds"):
             row["revision_ratio"] = round(row["revision_seconds"] / max(row["synthesis_seconds"], 1e-3), 1)
         if against:
-            env = {**os.environ, "PYTHONPATH": against}
             code, out, wall, _peak = run_process([sys.executable, "-m", "rmc", "check", str(mission), "--json"],
-                                                 folder, timeout, env)
+                                                 folder, timeout, {**env, "PYTHONPATH": against,
+                                                                   "RMC_CACHE_DIR": str(folder / "cache-against")})
             try:
                 before = json.loads(out[out.index("{"):]) if code is not None else None
             except ValueError:
@@ -177,13 +181,29 @@ def measure(family: Family, timeout: float, slugs: str | None, against: str | No
         if slugs and summary.get("realizable"):
             spec = folder / "revised.slugsin"
             export = run_process([sys.executable, "-m", "rmc", "export", str(mission), "--revised", "--format",
-                                  "slugsin", "-o", str(spec)], folder, timeout)
+                                  "slugsin", "-o", str(spec)], folder, timeout, env)
             if export[0] == 0:
                 code, out, seconds, _ = run_process([slugs, str(spec)], folder, timeout)
                 row["slugs_seconds"] = round(seconds, 3) if code is not None else None
                 if code is not None and row.get("synthesis_seconds"):
                     row["rmc_over_slugs"] = round(row["synthesis_seconds"] / max(seconds, 1e-3), 2)
     return row
+
+
+def _one_synthesis(mission: Path, folder: Path, timeout: float, env: dict) -> float | None:
+    """The in-process seconds of one synthesis of the revised spec, from scratch: the spec exported
+    (`rmc export --revised`, the revision read from the row's cache) and solved by `rmc synth`."""
+    spec = folder / "revised.json"
+    export = run_process([sys.executable, "-m", "rmc", "export", str(mission), "--revised", "--format", "json",
+                          "-o", str(spec)], folder, timeout, env)
+    if export[0] != 0:
+        return None
+    code, out, _wall, _peak = run_process([sys.executable, "-m", "rmc", "synth", str(spec), "--json"],
+                                          folder, timeout, env)
+    try:
+        return json.loads(out[out.index("{"):])["seconds"] if code == 0 else None
+    except (ValueError, KeyError):
+        return None
 
 
 def families(args) -> list[Family]:

@@ -8,7 +8,8 @@ asks for more: the conjunct must leave the environment a move wherever it had on
 over every state s (inputs and outputs) and next inputs s', with ρe the environment's safety so far,
 and the environment's initial condition must stay satisfiable. A candidate that fails would let the
 system win by making the environment unable to move, which is no promise a user can keep. Both
-questions go to z3 over the Boolean encoding of the spec (`encoding.encode_spec`). z3 enters the
+questions go to z3 over the Boolean encoding of the spec (`encoding.encode_spec`); the first is tried
+without a quantifier before, with the move that lowers every deadlock input standing for s'. z3 enters the
 project only here. Each question gets a z3 context of its own: z3's shared default context is not
 safe to use from two threads (the revision certifies in a thread, `revise._Certificate`), and even
 the release of a stale expression by the garbage collector touches the context it belongs to.
@@ -88,6 +89,18 @@ def keeps_environment_moving(spec: Spec, candidate: Expr, timeout_ms: int = 60_0
     solver.add(*init)
     if solver.check() != z3.sat:
         return Verdict(False, "the environment's initial condition is unsatisfiable")
+
+    # First a move chosen in advance: every move under ρe with each deadlock input lowered. When
+    # that move always stays legal and keeps the candidate (mined assumptions only forbid a deadlock
+    # input to rise), the environment keeps a move, and no quantifier is needed.
+    lowered = set(spec.motion.deadlock_inputs) & set(inputs)
+    if lowered:
+        solver = z3.Solver(ctx=ctx)
+        solver.set("timeout", timeout_ms)
+        solver.add(rho(moved_a))
+        solver.add(z3.Not(rho({x: z3.BoolVal(False, ctx) if x in lowered else v for x, v in moved_a.items()}, cand)))
+        if solver.check() == z3.unsat:
+            return Verdict(True)
 
     # A counterexample: a state with some move under ρe but none under ρe ∧ candidate.
     solver = z3.Solver(ctx=ctx)

@@ -303,6 +303,30 @@ class _Game:
     def peak_nodes(self) -> int:
         return self.game.peak_nodes()
 
+    def synthesis(self, assumptions, solution, revised: Spec, *, strategy: bool, robotics_init: bool,
+                  max_states: int, max_edges: int):
+        """The `Synthesis` of the revised spec (`revised`, this spec with `assumptions`) from the
+        revision's own complete `solution` with them, in this game: with `strategy`, one more pass
+        warmed by it keeps the rings and the strategy is extracted here, with recovery from the
+        assumptions. The rings are those a solve from scratch ends with (the same Z, and each νX a
+        greatest fixpoint whatever start above it), so the strategy is the same machine."""
+        from dataclasses import replace as with_spec
+
+        from ..encoding import boolean_spec
+        from ..synth import conclude
+        from ..synth.gr1 import solve
+
+        assert solution.complete, "the revision ends with a complete solve"
+        g = with_spec(self.with_assumptions(assumptions), spec=boolean_spec(revised))
+        t0 = time.perf_counter()
+        if strategy and solution.realizable:
+            solution = solve(g, robotics_init=robotics_init, rings=True, stop_early=False, warm=solution)
+        else:       # `seconds` counts the last solve, which is the revision's
+            t0 -= solution.stats.get("solve_seconds", 0.0)
+        tolerated = self.game.env_trans_all() if assumptions else None
+        return conclude(g, solution, started=t0, robotics_init=robotics_init, strategy=strategy,
+                        max_states=max_states, max_edges=max_edges, tolerated=tolerated)
+
 
 def _prune(game: _Game, kept: list[Assumption], solution, say: Progress = lambda _m: None,
            ) -> tuple[list[Assumption], list[Assumption], object]:
@@ -593,9 +617,9 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
     """Run Algorithm 1 on `spec` (after the pass pipeline), then prune (`prune`) and weaken (`weaken`)
     the assumptions; the game is built on `boolean`, the spec's binary encoding (`encoding.boolean_spec`,
     computed here when not given). `describe` gives each kept assumption the note of its provenance (the English
-    sentence); `progress` receives one line per step. The revised spec is solved once more in a
-    fresh manager (`Revision.synthesis`); with `strategy` that solve also extracts the strategy, with
-    recovery from the mined assumptions (`synthesize(..., strategy=True, recover=...)`, which raises
+    sentence); `progress` receives one line per step. `Revision.synthesis` is the revised spec's,
+    from the revision's last solve (`_Game.synthesis`); with `strategy` it has the strategy, with
+    recovery from the mined assumptions (as `synthesize(..., strategy=True, recover=...)`; raises
     `MachineTooLarge` beyond `max_states` or `max_edges`)."""
     t0 = time.perf_counter()
     say = progress or (lambda _msg: None)
@@ -659,7 +683,7 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
     except KeyboardInterrupt:
         raise RevisionInterrupted(iterations, tuple(kept)) from None
     final, result, verdict = _conclude(spec, kept, describe, say, robotics_init=robotics_init, strategy=strategy,
-                                       max_states=max_states, max_edges=max_edges)
+                                       max_states=max_states, max_edges=max_edges, game=game, solution=solution)
     if verdict is not None:
         if verdict.undecided:
             # z3 gave up (hundreds of assumptions, as an iteration bound can leave): the game's
@@ -667,22 +691,26 @@ def revise(spec: Spec, *, robotics_init: bool = False, max_iterations: int = DEF
             assert game.keeps_environment_moving([], kept), "the mined assumptions stop the environment"
         else:
             assert verdict.ok, f"z3 finds the mined assumptions stop the environment: {verdict.reason}"
-    assert result.realizable == solution.realizable or problem is not None, "one game, one answer"
     return Revision(final, realizable_before, result.realizable, iterations, tuple(kept), tuple(rejected),
                     tuple(pruned), result, problem, time.perf_counter() - t0, measure)
 
 
-def _conclude(spec: Spec, kept, describe, say: Progress, **solve):
-    """The revised spec solved once more in a fresh manager (extracting the strategy with recovery
-    when `solve["strategy"]`), beside z3's certificate of `kept` in a thread: (revised spec, its
-    `Synthesis`, z3's verdict or None when nothing was kept)."""
+def _conclude(spec: Spec, kept, describe, say: Progress, *, game: _Game | None = None, solution=None, **solve):
+    """The revised spec's `Synthesis` (extracting the strategy with recovery when `solve["strategy"]`)
+    beside z3's certificate of `kept` in a thread: (revised spec, its `Synthesis`, z3's verdict or
+    None when nothing was kept). With the revision's `game` and its last complete `solution`, the
+    synthesis comes from them (`_Game.synthesis`); without (a recorded revision), the revised spec is
+    solved in a fresh manager."""
     from ..synth import synthesize
 
     certificate = _Certificate(spec, list(kept)) if kept else None
     final = _with_assumptions(spec, kept, describe)
     if solve.get("strategy"):
         say("extracting the strategy")
-    result = synthesize(final, recover=_mined(final), **solve)
+    if game is None:
+        result = synthesize(final, recover=_mined(final), **solve)
+    else:
+        result = game.synthesis(kept, solution, final, **solve)
     return final, result, None if certificate is None else certificate.verdict()
 
 

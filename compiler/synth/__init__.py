@@ -22,7 +22,7 @@ from ..ir import Formula, Spec
 from .machine import (COUNTERSTRATEGY, MAX_EDGES, MAX_STATES, STRATEGY, Machine, MachineTooLarge,
                       Node)
 
-__all__ = ["synthesize", "Synthesis", "SymbolicStrategy", "Machine", "MachineTooLarge", "Node",
+__all__ = ["synthesize", "conclude", "Synthesis", "SymbolicStrategy", "Machine", "MachineTooLarge", "Node",
            "STRATEGY", "COUNTERSTRATEGY"]
 
 
@@ -78,22 +78,34 @@ def synthesize(spec: Spec, *, robotics_init: bool = False, strategy: bool = Fals
     t1 = time.perf_counter()
     solution = solve(game, robotics_init=robotics_init, rings=strategy,
                      stop_early=not (strategy or counterstrategy))
-    stats = dict(solution.stats)
-    stats["build_seconds"] = t1 - t0
+    tolerated = None
+    if recover and solution.realizable and strategy:
+        from ..encoding import encode_expr
+
+        skip = {encode_expr(f.expr, spec) if boolean is not spec else f.expr for f in recover}
+        tolerated = game.bdd.true
+        for f in boolean.env_safety:
+            if f.expr not in skip:
+                tolerated &= game.translate(f.expr)
+    return conclude(game, solution, started=t0, robotics_init=robotics_init, strategy=strategy,
+                    counterstrategy=counterstrategy, max_states=max_states, max_edges=max_edges,
+                    tolerated=tolerated, stats={"build_seconds": t1 - t0})
+
+
+def conclude(game, solution, *, started: float, robotics_init: bool = False, strategy: bool = False,
+             counterstrategy: bool = False, max_states: int = MAX_STATES, max_edges: int = MAX_EDGES,
+             tolerated=None, stats: dict | None = None) -> Synthesis:
+    """The `Synthesis` of a solved game (`gr1.solve`; with its rings when a `strategy` is asked for),
+    extracting what is asked as `synthesize` does, timed from `started` (`time.perf_counter()`).
+    `tolerated` is the weaker environment relation the strategy also answers (recovery, see
+    `SymbolicStrategy`); `stats` are kept beside the solve's."""
+    stats = {**solution.stats, **(stats or {})}
     machine = counter = symbolic = None
     if solution.realizable and strategy:
         from .strategy import SymbolicStrategy, extract
 
+        assert solution.rings is not None, "a strategy is read off the rings of the solve"
         t2 = time.perf_counter()
-        tolerated = None
-        if recover:
-            from ..encoding import encode_expr
-
-            skip = {encode_expr(f.expr, spec) if boolean is not spec else f.expr for f in recover}
-            tolerated = game.bdd.true
-            for f in boolean.env_safety:
-                if f.expr not in skip:
-                    tolerated &= game.translate(f.expr)
         symbolic = SymbolicStrategy(game, solution.Z, solution.rings, tolerated)
         machine = extract(symbolic, robotics_init=robotics_init, max_states=max_states,
                           max_edges=max_edges, stats=stats)
@@ -107,7 +119,7 @@ def synthesize(spec: Spec, *, robotics_init: bool = False, strategy: bool = Fals
                                           max_states=max_states, max_edges=max_edges)
         stats["counter_seconds"] = time.perf_counter() - t2
         stats["counterstrategy_states"] = len(counter)
-    seconds = time.perf_counter() - t0
+    seconds = time.perf_counter() - started
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # dd 0.6 warns that the unit of `mem` changed
         bstats = game.bdd.statistics()

@@ -24,6 +24,10 @@ from .gr1 import Rings
 from .machine import MAX_EDGES, MAX_STATES, STRATEGY, Machine, MachineTooLarge, NodeArrays, NodeTable
 
 
+# list an edge's two states in one word when they fit (else as two words each, as wide specs are)
+ONE_WORD_EDGES = True
+
+
 class SymbolicStrategy:
     """The system's winning strategy as BDDs: the winning region `Z` and, per system goal j, the
     `rings[j]` (Y and X iterates of the last Z iteration, see `gr1.Rings`).
@@ -227,20 +231,32 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_stat
     index = _KeyIndex(node_keys, width)
 
     # list edges per (j, k) from the reached states; successors ordered by their key
-    pair_columns = dict(columns)
-    pair_columns.update({v: words * 64 + c for c, v in enumerate(nxt)})
     succ_src, succ_dst = [], []
-    for (j, k), E in taken.items():
-        rows = models(bdd, E, pair_columns, 2 * words * 64)
-        src = np.concatenate((rows[:, :words], np.full((len(rows), 1), j, dtype=np.uint64)), axis=1)
-        dst = np.concatenate((rows[:, words:], np.full((len(rows), 1), k, dtype=np.uint64)), axis=1)
-        succ_src.append(index.lookup(src))
-        succ_dst.append(index.lookup(dst))
-    src = np.concatenate(succ_src) if succ_src else np.zeros(0, dtype=np.int64)
-    dst = np.concatenate(succ_dst) if succ_dst else np.zeros(0, dtype=np.int64)
-    order = np.lexsort((dst, src))
-    src, dst = src[order], dst[order]
-    offsets = np.searchsorted(src, np.arange(count + 1)).astype(np.int64, copy=False)
+    if ONE_WORD_EDGES and index.shift is not None and 2 * width <= 64:
+        # both states of an edge in one word: current bits from 0, next bits from `width`
+        pair_columns = dict(columns)
+        pair_columns.update({v: width + c for c, v in enumerate(nxt)})
+        mask = np.uint64((1 << width) - 1)
+        for (j, k), E in taken.items():
+            rows = models(bdd, E, pair_columns, 2 * width)[:, 0]
+            succ_src.append(index.lookup_states(rows & mask, j))
+            succ_dst.append(index.lookup_states(rows >> np.uint64(width), k))
+    else:
+        pair_columns = dict(columns)
+        pair_columns.update({v: words * 64 + c for c, v in enumerate(nxt)})
+        for (j, k), E in taken.items():
+            rows = models(bdd, E, pair_columns, 2 * words * 64)
+            src = np.concatenate((rows[:, :words], np.full((len(rows), 1), j, dtype=np.uint64)), axis=1)
+            dst = np.concatenate((rows[:, words:], np.full((len(rows), 1), k, dtype=np.uint64)), axis=1)
+            succ_src.append(index.lookup(src))
+            succ_dst.append(index.lookup(dst))
+    # sorted by (source, successor) as one integer key: count² is far below 2⁶³
+    edge_keys = np.concatenate(succ_src) * count + np.concatenate(succ_dst) if succ_src \
+        else np.zeros(0, dtype=np.int64)
+    edge_keys.sort()
+    src, dst = np.divmod(edge_keys, max(count, 1))
+    offsets = np.zeros(count + 1, dtype=np.int64)
+    np.cumsum(np.bincount(src, minlength=count), out=offsets[1:])
 
     arrays = NodeArrays(_valuations(node_keys[:, :words], width), node_keys[:, words:].astype(np.int64),
                         offsets, dst.astype(np.int64, copy=False))   # no copy of the millions of edges
@@ -280,7 +296,13 @@ class _KeyIndex:
         return np.ascontiguousarray(_big_endian(keys)).view(dtype).ravel()
 
     def lookup(self, keys: np.ndarray) -> np.ndarray:
-        packed = self._pack(keys)
+        return self._find(self._pack(keys))
+
+    def lookup_states(self, states: np.ndarray, goal: int) -> np.ndarray:
+        """`lookup` of keys given as one word of state bits each and one goal for all (integer keys only)."""
+        return self._find(((states << self.shift) | np.uint64(goal)).astype(np.int64))
+
+    def _find(self, packed: np.ndarray) -> np.ndarray:
         at = np.searchsorted(self.sorted, packed)
         assert np.all(at < len(self.sorted)) and np.all(self.sorted[np.minimum(at, len(self.sorted) - 1)] == packed), \
             "every successor is a node"

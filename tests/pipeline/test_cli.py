@@ -156,20 +156,25 @@ def test_internal_error_exit_2(capsys, monkeypatch):
     assert "internal error" in err and "bug in rmc" in err and "boom" in err and "Traceback" not in err
 
 
-def test_compile_solves_the_revised_spec_once_for_both_the_answer_and_the_strategy(capsys, tmp_path, monkeypatch):
-    """The revision's last solve of the revised spec (in a fresh manager) also extracts the strategy
-    that `rmc compile` packages: one `synthesize` per compile, not a second solve of the same spec."""
+def test_compile_extracts_the_strategy_from_the_revision_s_own_game(capsys, tmp_path, monkeypatch):
+    """The strategy `rmc compile` packages comes from the revision's last solve, in its own game: no
+    fresh solve of the revised spec (`synthesize`), one extraction (`conclude` with a strategy)."""
     from rmc.compiler import synth
 
-    calls = []
-    original = synth.synthesize
+    fresh, concluded = [], []
+    original_synthesize, original_conclude = synth.synthesize, synth.conclude
 
-    def counted(spec, **options):
-        calls.append(options.get("strategy", False))
-        return original(spec, **options)
+    def counted_synthesize(spec, **options):
+        fresh.append(options.get("strategy", False))
+        return original_synthesize(spec, **options)
 
-    monkeypatch.setattr(synth, "synthesize", counted)
+    def counted_conclude(game, solution, **options):
+        concluded.append(options.get("strategy", False))
+        return original_conclude(game, solution, **options)
+
+    monkeypatch.setattr(synth, "synthesize", counted_synthesize)
+    monkeypatch.setattr(synth, "conclude", counted_conclude)
     code, out, _err = run(capsys, "compile", "examples/ring5/ring5.rml", "-o", str(tmp_path), "--json")
     summary = json.loads(out)
     assert code == 0 and summary["strategy_checked"] and summary["revisions"]
-    assert calls == [True]
+    assert fresh == [] and concluded == [True]

@@ -167,6 +167,33 @@ def test_an_assumption_that_stops_the_environment_is_rejected():
     assert not verdict.ok and verdict.witness is not None
 
 
+def test_a_set_of_mined_assumptions_is_certified_without_a_quantifier(monkeypatch):
+    """Mined assumptions only forbid a deadlock input to rise: the move with every deadlock input
+    lowered answers z3's question without the quantified query, which stays for the other cases."""
+    import z3
+
+    compiled, r = revised(str(CORRIDOR / "corridor.rml"))
+    spec = compiled.spec
+    everything = conj(a.expr(spec) for a in r.assumptions)
+    quantified = []
+    original = z3.ForAll
+    monkeypatch.setattr(z3, "ForAll", lambda *args, **kw: quantified.append(1) or original(*args, **kw))
+    assert keeps_environment_moving(spec, everything).ok and not quantified
+    forced = spec.with_added(env_safety=[Formula(Implies(Eq("bot.region", "corridor"), Next(Var("bot.blocked"))))])
+    assert not keeps_environment_moving(forced, Not(Next(Var("bot.blocked")))).ok and quantified
+
+
+def test_the_strategy_extracted_in_the_revision_s_game_is_a_fresh_solve_s():
+    compiled = compile_spec(EXAMPLES / "ring5" / "ring5.rml")
+    r = revise(compiled.spec, strategy=True)
+    fresh = synthesize(r.spec, strategy=True, recover=r.mined)
+    mine = r.synthesis.strategy
+    assert mine.recovery and fresh.strategy.recovery and r.synthesis.stats["recovery_edges"] > 0
+    assert r.synthesis.stats["recovery_edges"] == fresh.stats["recovery_edges"]
+    assert mine.initial == fresh.strategy.initial and tuple(mine.nodes) == tuple(fresh.strategy.nodes)
+    assert mine.spec == fresh.strategy.spec
+
+
 def test_a_certificate_z3_cannot_decide_leaves_the_games_exact_answer(monkeypatch):
     """Hundreds of assumptions (an iteration bound on three robots) made z3 time out and the
     revision stop on an assertion; the game's own answer over the same relation now stands."""

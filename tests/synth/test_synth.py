@@ -622,6 +622,22 @@ def test_size_limits_raise_before_listing():
         solve(spec, strategy=True, max_edges=edges - 1)
 
 
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_specs(), st.booleans())
+def test_edges_listed_one_word_each_give_the_machine_two_words_each_give(s, robotics):
+    from rmc.compiler.synth import strategy
+
+    one = synthesize(s, strategy=True, robotics_init=robotics)
+    if not one.realizable:
+        return
+    try:
+        strategy.ONE_WORD_EDGES = False
+        two = synthesize(s, strategy=True, robotics_init=robotics)
+    finally:
+        strategy.ONE_WORD_EDGES = True
+    assert one.strategy.initial == two.strategy.initial and tuple(one.strategy.nodes) == tuple(two.strategy.nodes)
+
+
 @settings(max_examples=60, deadline=None)
 @given(s=random_specs(), cut=st.integers(0, 3))
 def test_warm_start_from_a_stronger_environment_reaches_the_same_fixpoint(s, cut):
