@@ -29,6 +29,7 @@ MISSIONS = {
     "examples/quadrotors/quadrotors.rml": "two floors, two routes",
     "examples/garbage_collection/garbage_collection.rml": "Sect. 7.1",
     "examples/ring5/ring5.rml": "the authors' ring",
+    "tests/data/five_rooms/five_rooms.rml": "two robots, five rooms, three sensors, four patrol goals",
 }
 HEADER = ("| mission | before | after | mined (never / again) | iterations | forbidden fraction | revision s |\n"
           "|---|---|---|---|---|---|---|")

@@ -25,7 +25,8 @@ def test_the_results_table_is_the_scripts():
 
 @pytest.mark.parametrize("mission", ["tests/data/corridor/corridor.rml",
                                      "tests/data/corridor/corridor_no_obstacles.rml",
-                                     "examples/example1/example1.rml", "examples/ring5/ring5.rml"])
+                                     "examples/example1/example1.rml", "examples/ring5/ring5.rml",
+                                     "tests/data/five_rooms/five_rooms.rml"])
 def test_the_results_table_has_todays_deterministic_columns(mission):
     documented = next(line for line in DOC if line.startswith(f"| `{mission}`"))
     assert _without_time(revision.row(revision.measure(mission))) == _without_time(documented)
