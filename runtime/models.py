@@ -619,6 +619,29 @@ def motion_set(m: RobotModel, z: State, epsilon: float) -> MotionSet:
     return MotionSet(np.vstack([G, Gs]), np.concatenate([h, hs]))
 
 
+def tracks_within(m: RobotModel, z: State, u: Any, epsilon: float) -> bool:
+    """Whether the straight reference `u` keeps a unicycle's tracking error within ε, read off its
+    table: γ on the grid cell around (|v₀|, u in the body frame) is bounded by the cell's corners (γ
+    monotone along each axis, as the motion sets assume). A point test, for references the convex
+    motion set leaves out: near rest its polytope around (v₀, 0) keeps clear of the infeasible
+    points beside u = 0, so it holds no slower reference than about half the first grid speed."""
+    assert m.controller == "lqr_unicycle", "a point test of the unicycles' table"
+    t = table_of(dynamics(m))
+    body = _rot(z.heading).T @ np.asarray(u, dtype=float)
+
+    def around(grid: np.ndarray, x: float) -> list[int] | None:
+        if x < grid[0] - 1e-12 or x > grid[-1] + 1e-12:
+            return None
+        i = int(np.clip(np.searchsorted(grid, x, side="right") - 1, 0, len(grid) - 1))
+        return [i] if grid[i] == x or i == len(grid) - 1 else [i, i + 1]
+
+    cells = (around(t["v0"], float(np.linalg.norm(z.velocity))), around(t["u"], float(body[0])),
+             around(t["u"], float(body[1])))
+    if any(c is None for c in cells):
+        return False
+    return bool(t["gamma"][np.ix_(*cells)].max() <= epsilon)
+
+
 @lru_cache(maxsize=8)
 def _quad_responses(axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The unsaturated closed loop of one quadrotor axis is linear in its initial state: over the

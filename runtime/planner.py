@@ -235,11 +235,29 @@ class LocalPlanner:
                 return replace(cmd, heading=heading)
             return self._brake(v, "Eq. (7) is infeasible", timing, w, t0, region)
         timing["qp_ms"] = (time.perf_counter() - t) * 1e3
-        self._last = res.x.copy()
+        x = self._slower(state, res.x, w, G, h, labels)
+        self._last = x.copy()
         timing["total_ms"] = (time.perf_counter() - t0) * 1e3
         active = tuple(dict.fromkeys(labels[i] for i in res.active))
-        return Command(res.x, FEASIBLE, active, timing, w,
+        return Command(x, FEASIBLE, active, timing, w,
                        reason="recovering: true shape required at p" if recovering else "", region=region)
+
+    def _slower(self, state: State, x: np.ndarray, w: np.ndarray, G, h, labels) -> np.ndarray:
+        """A unicycle asked (by `w`) to go slower than the QP's answer `x`, which slows it by less than
+        half a period of braking (near rest its motion set holds no slower reference, and the robot
+        would creep on at that speed): `x` shortened by one period of braking, toward the speed of
+        `w`, when the tracking table bounds that reference within ε (`models.tracks_within`) and it
+        keeps every other row of Eq. (7). Otherwise `x`."""
+        m = self.model
+        speed, wanted, now = (float(np.linalg.norm(a)) for a in (x, w, state.velocity))
+        brake = m.max_acceleration * self.settings.dt
+        if m.controller != "lqr_unicycle" or speed == 0 or wanted >= speed or speed < now - brake / 2:
+            return x
+        slower = x * (max(wanted, speed - brake) / speed)
+        rest = np.array([label != "motion" for label in labels])
+        if np.all(G[rest] @ slower <= h[rest] + 1e-9) and md.tracks_within(m, state, slower, self.settings.epsilon):
+            return slower
+        return x
 
     def _turn(self, state: State, region, hp, others, away, w) -> float | None:
         """For a unicycle at rest whose heading admits no reference of Eq. (7): the nearest heading

@@ -66,6 +66,32 @@ def test_every_reference_in_the_motion_set_is_tracked_within_epsilon(name, eps):
     assert checked > 0
 
 
+@pytest.mark.parametrize("name,eps", [(n, e) for n in ("differential_drive", "humanoid") for e in (0.05, 0.1)])
+def test_a_reference_the_unicycle_table_passes_is_tracked_within_epsilon(name, eps):
+    """`models.tracks_within` (the point test the planner brakes with): every reference it passes,
+    slower along the heading or anywhere on the grid's range, is tracked within ε by simulation, and
+    it passes every sampled reference of the motion set (it reads the same cells)."""
+    m = md.model(name)
+    rng = np.random.default_rng(zlib.crc32(f"tracks {name} {eps}".encode()))
+    passed = 0
+    for _ in range(8):
+        th, sp = rng.uniform(-math.pi, math.pi), rng.uniform(0, m.max_speed)
+        heading = np.array([math.cos(th), math.sin(th)])
+        z = State((0.0, 0.0), tuple(sp * heading), th)
+        slower = [f * sp * heading for f in (0.0, 0.25, 0.5, 0.9)]
+        anywhere = list(rng.uniform(-m.max_speed, m.max_speed, (6, 2)))
+        for u in slower + anywhere:
+            if md.tracks_within(m, z, u, eps):
+                passed += 1
+                assert md.tracking_error(m, z, u) <= eps + 1e-9, (z, u)
+        S = md.motion_set(m, z, eps)
+        if not S.empty:
+            for u in sample_in(S.G, S.h, rng, 2, m.max_speed, 6):
+                assert md.tracks_within(m, z, u, eps), (z, u)
+    assert passed > 0
+    assert not md.tracks_within(m, State((0.0, 0.0), (0.0, 0.0), 0.0), (2 * m.max_speed, 0.0), eps)
+
+
 @pytest.mark.parametrize("name", NAMES)
 def test_motion_set_holds_the_current_velocity_and_respects_the_speed_limit(name):
     m = md.model(name)

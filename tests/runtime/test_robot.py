@@ -255,10 +255,9 @@ def test_the_documented_loop_stops_the_robots_on_a_bad_reading(c):
     assert np.isfinite(robot.robots["bot1"].p).all()
 
 
-def test_a_staying_humanoid_holds_a_point_instead_of_circling_its_anchor(c):
-    """bot2, a humanoid told to stay in the north east, used to circle its anchor (0.1 m/s, about
-    0.15 m round it) for as long as it stayed: 2.2 m walked over the stays of 120 s after reaching
-    it. Within `HOLD_IN` of the anchor it now holds where it is."""
+def _walked_while_holding(c, robot: str, settle: float = 0.0) -> tuple[int, float]:
+    """Simulate the package for 120 s: the stays of `robot` in which it came within `HOLD_IN` of its
+    region's anchor, and how far it moved in them from `settle` seconds after that on."""
     from pathlib import Path
 
     from rmc.runtime.controller import HOLD_IN, Controller
@@ -266,7 +265,7 @@ def test_a_staying_humanoid_holds_a_point_instead_of_circling_its_anchor(c):
 
     r = simulate(Path(c.__file__).parent, seed=0, duration=120.0, obstacles=0)
     anchors = Controller(r.package).waypoints.anchors
-    p, regions, targets = r.robots["bot2"], r.regions["bot2"], r.targets["bot2"]
+    p, regions, targets = r.robots[robot], r.regions[robot], r.targets[robot]
     walked, held = 0.0, 0
     k = 0
     while k < len(p):
@@ -276,6 +275,24 @@ def test_a_staying_humanoid_holds_a_point_instead_of_circling_its_anchor(c):
         close = [i for i in range(k, j) if np.linalg.norm(p[i] - anchors[regions[k]]) < HOLD_IN]
         if close:
             held += 1
-            walked += float(np.linalg.norm(np.diff(p[close[0]:j], axis=0), axis=1).sum())
+            since = int(np.searchsorted(r.times, r.times[close[0]] + settle))
+            walked += float(np.linalg.norm(np.diff(p[since:j], axis=0), axis=1).sum()) if since < j else 0.0
         k = max(j, k + 1)
+    return held, walked
+
+
+def test_a_staying_differential_drive_stops_instead_of_creeping_on(c):
+    """bot1, a differential drive told to hold a point, slowed to about 0.08 m/s and kept that speed
+    for as long as it stayed: its motion set above rest holds no slower reference. It now brakes to a
+    stop along its heading, a reference the tracking table bounds within ε. Counted from 3 s after it
+    came close (braking from its top speed takes less)."""
+    held, walked = _walked_while_holding(c, "bot1", settle=3.0)
+    assert held >= 1 and walked < 0.1, (held, walked)
+
+
+def test_a_staying_humanoid_holds_a_point_instead_of_circling_its_anchor(c):
+    """bot2, a humanoid told to stay in the north east, used to circle its anchor (0.1 m/s, about
+    0.15 m round it) for as long as it stayed: 2.2 m walked over the stays of 120 s after reaching
+    it. Within `HOLD_IN` of the anchor it now holds where it is."""
+    held, walked = _walked_while_holding(c, "bot2")
     assert held >= 1 and walked < 0.5, (held, walked)
