@@ -324,6 +324,47 @@ def _cmd_simulate(args) -> int:
         raise DiagnosticError(Diagnostic.error("E1001", str(exc))) from None
 
 
+def _cmd_replay(args) -> int:
+    """A recorded run (`rmc simulate --record`) read back: its message counts and metrics, and with
+    `--plot` the run drawn from the recording alone (`runtime.record`)."""
+    from ..runtime.controller import ControllerError
+    from ..runtime.simulator import cli as sim
+
+    try:
+        if not sim._have("mcap"):
+            raise ControllerError("`rmc replay` reads MCAP with the mcap package, which is not installed "
+                                  "(pip install mcap)")
+        if args.plot:
+            if not sim._have("matplotlib"):
+                raise ControllerError("--plot needs matplotlib, which is not installed (pip install matplotlib)")
+            sim._check_output("plot", args.plot)
+        from ..runtime.record import RecordingError, read, result_of
+
+        try:
+            recording = read(args.recording)
+            result = result_of(recording)
+        except RecordingError as exc:
+            raise ControllerError(str(exc)) from None
+        summary = {"recording": args.recording, "mission": recording.run["mission"],
+                   "messages": {topic: len(m) for topic, m in sorted(recording.messages.items())},
+                   "metrics": result.metrics}
+        if args.plot:
+            from ..runtime.simulator.figures import plot
+
+            sim._write("plot", args.plot, lambda: plot(result, args.plot))
+            summary["plot"] = args.plot
+    except ControllerError as exc:
+        raise DiagnosticError(Diagnostic.error("E1003", str(exc))) from None
+    if args.json:
+        print(json.dumps(summary, indent=2, sort_keys=True))
+    else:
+        print(f"{args.recording}: {summary['mission']}, "
+              + ", ".join(f"{n} {topic}" for topic, n in summary["messages"].items()))
+        if args.plot:
+            print(f"wrote {args.plot}")
+    return EXIT_OK
+
+
 def _cmd_verify(args) -> int:
     from ..runtime.integrity import verify
 
@@ -574,6 +615,14 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--max-states", type=_positive, metavar="N", help=argparse.SUPPRESS)
     _mission_options(sim, obstacles=False)
     sim.set_defaults(run=_cmd_simulate)
+
+    replay = sub.add_parser("replay", help="read back a run recorded by `rmc simulate --record`",
+                            description="Read a run recorded as MCAP (`rmc simulate --record run.mcap`): print "
+                            "its message counts and metrics, and draw it from the recording alone.")
+    replay.add_argument("recording", help="an MCAP file written by `rmc simulate --record`")
+    replay.add_argument("--plot", metavar="OUT", help="draw the recorded run to OUT.png or OUT.svg")
+    replay.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    replay.set_defaults(run=_cmd_replay)
 
     verify = sub.add_parser("verify", help="check a controller package against its manifest",
                             description="Check a package written by `rmc compile`: every data file against "

@@ -46,7 +46,7 @@ RUNTIME_FILES = tuple(f"{RUNTIME}/{name}" for name in (
     "runtime/geometry/base.py", "runtime/geometry/measures.py", "runtime/geometry/planar.py",
     "runtime/geometry/queries.py", "runtime/geometry/sampled.py", "runtime/geometry/shapes.py",
     "runtime/geometry/solid.py", "runtime/integrity.py", "runtime/iris.py", "runtime/models.py",
-    "runtime/monitor.py", "runtime/navigable.py", "runtime/planner.py", "runtime/qp.py",
+    "runtime/monitor.py", "runtime/navigable.py", "runtime/planner.py", "runtime/qp.py", "runtime/record.py",
     "runtime/simulator/__init__.py", "runtime/simulator/cli.py", "runtime/simulator/figures.py",
     "runtime/simulator/metrics.py", "runtime/simulator/obstacles.py", "runtime/simulator/settings.py",
     "runtime/simulator/world.py", "runtime/tracking.py", "runtime/waypoints.py", "runtime/workspace.py",

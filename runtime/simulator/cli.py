@@ -45,13 +45,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     p.add_argument("--plot", metavar="OUT", help="draw the trajectories to OUT.png or OUT.svg")
     p.add_argument("--animate", metavar="OUT", help="write an animation to OUT.gif (or .mp4 with ffmpeg)")
+    p.add_argument("--record", metavar="OUT", help="record the run as MCAP to OUT.mcap (needs the mcap package)")
 
 
-def _check_output(option: str, target: str) -> None:
-    """Refuse a figure that cannot be written (wrong suffix, no such folder, no right to write)
-    before the simulation runs."""
+def _check_output(option: str, target: str, suffixes: tuple[str, ...] | None = None) -> None:
+    """Refuse a figure (or, with its `suffixes`, another file) that cannot be written (wrong suffix,
+    no such folder, no right to write) before the simulation runs."""
     path = Path(target)
-    suffixes = FIGURES[option]
+    suffixes = suffixes or FIGURES[option]
     if path.suffix not in suffixes:
         raise ControllerError(f"--{option}: cannot write `{target}`: write {' or '.join(suffixes)}")
     if path.suffix == ".mp4" and shutil.which("ffmpeg") is None:
@@ -87,6 +88,11 @@ def check_arguments(args: argparse.Namespace) -> None:
                 raise ControllerError(f"--{option} needs matplotlib, which is not installed "
                                       "(pip install matplotlib, or leave the option out)")
             _check_output(option, getattr(args, option))
+    if getattr(args, "record", None):
+        if not _have("mcap"):
+            raise ControllerError("--record needs the mcap package, which is not installed "
+                                  "(pip install mcap, or leave the option out)")
+        _check_output("record", args.record, (".mcap",))
 
 
 def _write(option: str, target: str, write: Callable[[], Any]) -> None:
@@ -112,7 +118,9 @@ def run(package: Package | str | Path, args: argparse.Namespace, *, out=None) ->
         progress = lambda f: bar.update(task, completed=f)  # noqa: E731
     try:
         result = simulate(package, seed=args.seed, obstacles=args.obstacles, kind=args.kind,
-                          duration=args.duration, progress=progress)
+                          duration=args.duration, progress=progress, record=getattr(args, "record", None))
+    except OSError as exc:
+        raise ControllerError(f"--record: cannot write `{args.record}`: {exc.strerror or exc}") from None
     finally:
         if bar is not None:
             bar.stop()
@@ -122,6 +130,8 @@ def run(package: Package | str | Path, args: argparse.Namespace, *, out=None) ->
     if args.animate:
         _write("animate", args.animate, lambda: animate(result, args.animate))
         result.metrics["animation"] = args.animate
+    if getattr(args, "record", None):
+        result.metrics["recording"] = args.record
     if args.json:
         print(json.dumps(result.metrics | {"events": result.events}, indent=2, sort_keys=True), file=out)
     else:

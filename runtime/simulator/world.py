@@ -134,9 +134,48 @@ class _Log:
             P.append(o.position.copy())
 
 
+class _Tape:
+    """The messages of a recorded run (`runtime.record`, imported only when a run is recorded)."""
+
+    def __init__(self, path: str | Path, pkg: Package, seed: int, dt: float, obstacle_radius: float):
+        from ..record import FORMAT, VERSION, Recorder
+
+        self.recorder = Recorder(path)
+        self.recorder.write("/rmc/run", 0.0, {
+            "format": FORMAT, "version": VERSION, "mission": pkg.manifest["mission"], "seed": seed, "dt": dt,
+            "robots": [{"name": r.name, "model": r.model.name, "radius": r.model.radius,
+                        "half_height": r.model.half_height} for r in pkg.robots],
+            "obstacle_radius": obstacle_radius, "workspace": pkg.workspace.to_json()})
+
+    def step(self, obs: Observation, cmd: Commands, goal: int) -> None:
+        t = obs.time
+        self.recorder.write("/rmc/observation", t, {
+            "t": t, "sensors": dict(obs.sensors),
+            "robots": {n: {"position": r.position, "velocity": r.velocity, "heading": r.heading,
+                           "sensors": dict(r.sensors), "done": dict(r.done)} for n, r in obs.robots.items()},
+            "obstacles": [{"position": o.position, "velocity": o.velocity, "radius": o.radius} for o in obs.obstacles]})
+        self.recorder.write("/rmc/command", t, {"t": t, "robots": {
+            n: {"velocity": c.velocity, "region": c.region, "target": c.target, "waypoint": c.waypoint,
+                "actions": list(c.actions), "status": c.status, "reason": c.reason} for n, c in cmd.robots.items()}})
+        self.recorder.write("/rmc/strategy", t, {"t": t, "state": int(cmd.state), "goal": goal,
+                                                 "stepped": bool(cmd.stepped)})
+
+    def finish(self, events: list[dict], violations: list[dict], metrics: dict) -> None:
+        try:
+            for e in events:
+                self.recorder.write("/rmc/deadlock", float(e["time"]), e)
+            for v in violations:
+                self.recorder.write("/rmc/violation", float(v["time"]), v)
+            self.recorder.write("/rmc/metrics", float(metrics["duration"]), metrics)
+        finally:
+            self.recorder.close()
+
+
 def simulate(package: Package | str | Path, *, seed: int = 0, settings: SimulationSettings | None = None,
-             progress: Callable[[float], None] | None = None, **overrides: Any) -> Result:
-    """Run a controller package in the simulator. `overrides` are fields of `SimulationSettings`."""
+             progress: Callable[[float], None] | None = None, record: str | Path | None = None,
+             **overrides: Any) -> Result:
+    """Run a controller package in the simulator. `overrides` are fields of `SimulationSettings`.
+    `record` names an MCAP file that receives the run as it goes (`runtime.record`)."""
     settings = replace(settings or SimulationSettings(), **overrides)
     check(seed, settings)
     pkg = package if isinstance(package, Package) else Package.load(package)
@@ -159,48 +198,56 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
     travelled = 0.0
     clock = time.perf_counter
     spent = dict.fromkeys(PHASES, 0.0)
+    tape = _Tape(record, pkg, seed, dt, obstacles[0].model.radius if obstacles else 0.0) if record else None
     start = clock()
-    for k in range(steps + 1):
-        t = k * dt
-        sensors.step(t)
-        obs = Observation(t, {n: RobotObservation(
-            states[n].position, states[n].velocity, states[n].heading, states[n].acceleration,
-            sensors.of(n), actions.of(n)) for n in names},
-            tuple(o.agent(settings.sensing_margin) for o in obstacles), sensors.of(""))
-        t0 = clock()
-        cmd = ctl.step(obs)
-        spent["controller"] += clock() - t0
-        goal = int(ctl.automaton.goal[cmd.state])
-        if last_goal is not None and goal != last_goal:
-            goals += 1
-        last_goal = goal
-        log.record(t, states, cmd, obstacles)
-        # clearance and collisions at this instant (true shapes)
-        t0 = clock()
-        contacts.observe(t, [Body(n, Kind.ROBOT, np.asarray(states[n].position, dtype=float), models[n].radius,
-                                  models[n].half_height) for n in names]
-                         + [Body(o.name, Kind.OBSTACLE, o.position, o.model.radius, o.model.half_height)
-                            for o in obstacles])
-        spent["metrics"] += clock() - t0
-        if k == steps:
-            break
-        actions.step(t, cmd)
-        t0 = clock()
-        for n in names:
-            c = cmd[n]
-            planner_ms.append(c.planner_ms)
-            braking += c.status != "ok"
-            before = np.asarray(states[n].position, dtype=float)
-            states[n], _ = md.advance(models[n], states[n], c.velocity, dt, heading=c.heading)
-            travelled += float(np.linalg.norm(np.asarray(states[n].position) - before))
-        t1 = clock()
-        spent["dynamics"] += t1 - t0
-        robot_agents = [ctl._agent(n, obs.robots[n]) for n in names]
-        for o in obstacles:
-            o.step(t, dt, robot_agents)
-        spent["obstacles"] += clock() - t1
-        if progress is not None:
-            progress((k + 1) / steps)
+    try:
+        for k in range(steps + 1):
+            t = k * dt
+            sensors.step(t)
+            obs = Observation(t, {n: RobotObservation(
+                states[n].position, states[n].velocity, states[n].heading, states[n].acceleration,
+                sensors.of(n), actions.of(n)) for n in names},
+                tuple(o.agent(settings.sensing_margin) for o in obstacles), sensors.of(""))
+            t0 = clock()
+            cmd = ctl.step(obs)
+            spent["controller"] += clock() - t0
+            goal = int(ctl.automaton.goal[cmd.state])
+            if last_goal is not None and goal != last_goal:
+                goals += 1
+            last_goal = goal
+            log.record(t, states, cmd, obstacles)
+            if tape is not None:
+                tape.step(obs, cmd, goal)
+            # clearance and collisions at this instant (true shapes)
+            t0 = clock()
+            contacts.observe(t, [Body(n, Kind.ROBOT, np.asarray(states[n].position, dtype=float), models[n].radius,
+                                      models[n].half_height) for n in names]
+                             + [Body(o.name, Kind.OBSTACLE, o.position, o.model.radius, o.model.half_height)
+                                for o in obstacles])
+            spent["metrics"] += clock() - t0
+            if k == steps:
+                break
+            actions.step(t, cmd)
+            t0 = clock()
+            for n in names:
+                c = cmd[n]
+                planner_ms.append(c.planner_ms)
+                braking += c.status != "ok"
+                before = np.asarray(states[n].position, dtype=float)
+                states[n], _ = md.advance(models[n], states[n], c.velocity, dt, heading=c.heading)
+                travelled += float(np.linalg.norm(np.asarray(states[n].position) - before))
+            t1 = clock()
+            spent["dynamics"] += t1 - t0
+            robot_agents = [ctl._agent(n, obs.robots[n]) for n in names]
+            for o in obstacles:
+                o.step(t, dt, robot_agents)
+            spent["obstacles"] += clock() - t1
+            if progress is not None:
+                progress((k + 1) / steps)
+    except BaseException:
+        if tape is not None:      # a run cut short leaves a readable recording of its steps
+            tape.recorder.close()
+        raise
     spent["loop"] = clock() - start
     events = [asdict(e) for e in ctl.events]
     for e in events:
@@ -226,7 +273,10 @@ def simulate(package: Package | str | Path, *, seed: int = 0, settings: Simulati
         "obstacle_distance": [round(o.travelled, 3) for o in obstacles],
         "obstacle_braking_share": [round(o.braking / max(steps, 1), 4) for o in obstacles],
     }
+    violations = [asdict(v) for v in ctl.violations]
+    if tape is not None:
+        tape.finish(events, violations, metrics)
     return Result(metrics, np.array(log.times), {n: np.array(v) for n, v in log.positions.items()},
                   [np.array(v) for v in log.obstacles], obstacles[0].model.radius if obstacles else 0.0,
-                  log.regions, log.targets, events, [asdict(v) for v in ctl.violations], contacts.contacts, pkg,
+                  log.regions, log.targets, events, violations, contacts.contacts, pkg,
                   spent | {f"controller.{k}": v for k, v in ctl.timing.items()})
