@@ -326,7 +326,7 @@ def _cmd_simulate(args) -> int:
 
 def _cmd_replay(args) -> int:
     """A recorded run (`rmc simulate --record`) read back: its message counts and metrics, and with
-    `--plot` the run drawn from the recording alone (`runtime.record`)."""
+    `--plot` / `--animate` the run drawn from the recording alone (`runtime.record`)."""
     from ..runtime.controller import ControllerError
     from ..runtime.simulator import cli as sim
 
@@ -334,10 +334,12 @@ def _cmd_replay(args) -> int:
         if not sim._have("mcap"):
             raise ControllerError("`rmc replay` reads MCAP with the mcap package, which is not installed "
                                   "(pip install mcap)")
-        if args.plot:
-            if not sim._have("matplotlib"):
-                raise ControllerError("--plot needs matplotlib, which is not installed (pip install matplotlib)")
-            sim._check_output("plot", args.plot)
+        for option in ("plot", "animate"):
+            if getattr(args, option):
+                if not sim._have("matplotlib"):
+                    raise ControllerError(f"--{option} needs matplotlib, which is not installed "
+                                          "(pip install matplotlib)")
+                sim._check_output(option, getattr(args, option))
         from ..runtime.record import RecordingError, read, result_of
 
         try:
@@ -348,11 +350,14 @@ def _cmd_replay(args) -> int:
         summary = {"recording": args.recording, "mission": recording.run["mission"],
                    "messages": {topic: len(m) for topic, m in sorted(recording.messages.items())},
                    "metrics": result.metrics}
-        if args.plot:
-            from ..runtime.simulator.figures import plot
+        from ..runtime.simulator.figures import animate, plot
 
+        if args.plot:
             sim._write("plot", args.plot, lambda: plot(result, args.plot))
             summary["plot"] = args.plot
+        if args.animate:
+            sim._write("animate", args.animate, lambda: animate(result, args.animate))
+            summary["animation"] = args.animate
     except ControllerError as exc:
         raise DiagnosticError(Diagnostic.error("E1003", str(exc))) from None
     if args.json:
@@ -360,8 +365,9 @@ def _cmd_replay(args) -> int:
     else:
         print(f"{args.recording}: {summary['mission']}, "
               + ", ".join(f"{n} {topic}" for topic, n in summary["messages"].items()))
-        if args.plot:
-            print(f"wrote {args.plot}")
+        for written in (args.plot, args.animate):
+            if written:
+                print(f"wrote {written}")
     return EXIT_OK
 
 
@@ -621,6 +627,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "its message counts and metrics, and draw it from the recording alone.")
     replay.add_argument("recording", help="an MCAP file written by `rmc simulate --record`")
     replay.add_argument("--plot", metavar="OUT", help="draw the recorded run to OUT.png or OUT.svg")
+    replay.add_argument("--animate", metavar="OUT", help="animate the recorded run to OUT.gif (or .mp4 with ffmpeg)")
     replay.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     replay.set_defaults(run=_cmd_replay)
 

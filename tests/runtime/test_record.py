@@ -79,10 +79,11 @@ def test_rmc_replay_draws_the_run_from_the_recording_alone(ring5, tmp_path, caps
     _package, result, path = ring5
     moved = tmp_path / "elsewhere.mcap"
     moved.write_bytes(path.read_bytes())       # no package beside it
-    out = tmp_path / "replay.png"
-    assert main(["replay", str(moved), "--plot", str(out), "--json"]) == 0
+    out, gif = tmp_path / "replay.png", tmp_path / "replay.gif"
+    assert main(["replay", str(moved), "--plot", str(out), "--animate", str(gif), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert out.stat().st_size > 10_000 and out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a") and summary["animation"] == str(gif)
     assert summary["messages"]["/rmc/observation"] == result.metrics["steps"] + 1
     assert summary["mission"] == "ring5" and summary["plot"] == str(out)
 
