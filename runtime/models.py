@@ -588,13 +588,9 @@ def motion_set(m: RobotModel, z: State, epsilon: float) -> MotionSet:
         Gm, hm = ball_rows(v0, float(t["dv"][run - 1]))
         return MotionSet(np.vstack([Gm, Gs]), np.concatenate([hm, hs]))
     if m.controller == "lqr_unicycle":
-        speed = float(np.linalg.norm(v0))
-        grid = t["v0"]
-        i = int(np.clip(np.searchsorted(grid, speed, side="right") - 1, 0, len(grid) - 1))
-        nodes = {i} if grid[i] == speed or i == len(grid) - 1 else {i, i + 1}
         R = _rot(z.heading)
         Gb, hb = [], []
-        for k in sorted(nodes):
+        for k in _bracket(t["v0"], float(np.linalg.norm(v0))):
             P = _unicycle_body_set(d, k, round(float(epsilon), 9))
             if P is None:
                 return MotionSet(Gs, hs, True)
@@ -630,16 +626,19 @@ def tracks_within(m: RobotModel, z: State, u: Any, epsilon: float) -> bool:
     body = _rot(z.heading).T @ np.asarray(u, dtype=float)
 
     def around(grid: np.ndarray, x: float) -> list[int] | None:
-        if x < grid[0] - 1e-12 or x > grid[-1] + 1e-12:
-            return None
-        i = int(np.clip(np.searchsorted(grid, x, side="right") - 1, 0, len(grid) - 1))
-        return [i] if grid[i] == x or i == len(grid) - 1 else [i, i + 1]
+        return None if x < grid[0] - 1e-12 or x > grid[-1] + 1e-12 else _bracket(grid, x)
 
     cells = (around(t["v0"], float(np.linalg.norm(z.velocity))), around(t["u"], float(body[0])),
              around(t["u"], float(body[1])))
     if any(c is None for c in cells):
         return False
     return bool(t["gamma"][np.ix_(*cells)].max() <= epsilon)
+
+
+def _bracket(grid: np.ndarray, x: float) -> list[int]:
+    """The indices of the grid points around x (one when x is on one or beyond the ends)."""
+    i = int(np.clip(np.searchsorted(grid, x, side="right") - 1, 0, len(grid) - 1))
+    return [i] if grid[i] == x or i == len(grid) - 1 else [i, i + 1]
 
 
 @lru_cache(maxsize=8)

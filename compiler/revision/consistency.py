@@ -93,11 +93,12 @@ def keeps_environment_moving(spec: Spec, candidate: Expr, timeout_ms: int = 60_0
     # First a move chosen in advance: every move under ρe with each deadlock input lowered. When
     # that move always stays legal and keeps the candidate (mined assumptions only forbid a deadlock
     # input to rise), the environment keeps a move, and no quantifier is needed.
+    legal = rho(moved_a)
     lowered = set(spec.motion.deadlock_inputs) & set(inputs)
     if lowered:
         solver = z3.Solver(ctx=ctx)
         solver.set("timeout", timeout_ms)
-        solver.add(rho(moved_a))
+        solver.add(legal)
         solver.add(z3.Not(rho({x: z3.BoolVal(False, ctx) if x in lowered else v for x, v in moved_a.items()}, cand)))
         if solver.check() == z3.unsat:
             return Verdict(True)
@@ -105,7 +106,7 @@ def keeps_environment_moving(spec: Spec, candidate: Expr, timeout_ms: int = 60_0
     # A counterexample: a state with some move under ρe but none under ρe ∧ candidate.
     solver = z3.Solver(ctx=ctx)
     solver.set("timeout", timeout_ms)
-    solver.add(rho(moved_a))
+    solver.add(legal)
     solver.add(z3.ForAll(list(moved_b.values()), z3.Not(rho(moved_b, cand))))
     answer = solver.check()
     if answer == z3.unsat:

@@ -310,14 +310,12 @@ class _Game:
         warmed by it keeps the rings and the strategy is extracted here, with recovery from the
         assumptions. The rings are those a solve from scratch ends with (the same Z, and each νX a
         greatest fixpoint whatever start above it), so the strategy is the same machine."""
-        from dataclasses import replace as with_spec
-
         from ..encoding import boolean_spec
         from ..synth import conclude
         from ..synth.gr1 import solve
 
         assert solution.complete, "the revision ends with a complete solve"
-        g = with_spec(self.with_assumptions(assumptions), spec=boolean_spec(revised))
+        g = replace(self.with_assumptions(assumptions), spec=boolean_spec(revised))
         t0 = time.perf_counter()
         if strategy and solution.realizable:
             solution = solve(g, robotics_init=robotics_init, rings=True, stop_early=False, warm=solution)

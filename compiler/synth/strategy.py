@@ -232,18 +232,17 @@ def extract(strategy: SymbolicStrategy, *, robotics_init: bool = False, max_stat
 
     # list edges per (j, k) from the reached states; successors ordered by their key
     succ_src, succ_dst = [], []
-    if ONE_WORD_EDGES and index.shift is not None and 2 * width <= 64:
-        # both states of an edge in one word: current bits from 0, next bits from `width`
-        pair_columns = dict(columns)
-        pair_columns.update({v: width + c for c, v in enumerate(nxt)})
+    # both states of an edge in one word when they fit (next bits from `width`), else words each
+    one_word = ONE_WORD_EDGES and index.shift is not None and 2 * width <= 64
+    offset = width if one_word else words * 64
+    pair_columns = {**columns, **{v: offset + c for c, v in enumerate(nxt)}}
+    if one_word:
         mask = np.uint64((1 << width) - 1)
         for (j, k), E in taken.items():
             rows = models(bdd, E, pair_columns, 2 * width)[:, 0]
             succ_src.append(index.lookup_states(rows & mask, j))
             succ_dst.append(index.lookup_states(rows >> np.uint64(width), k))
     else:
-        pair_columns = dict(columns)
-        pair_columns.update({v: words * 64 + c for c, v in enumerate(nxt)})
         for (j, k), E in taken.items():
             rows = models(bdd, E, pair_columns, 2 * words * 64)
             src = np.concatenate((rows[:, :words], np.full((len(rows), 1), j, dtype=np.uint64)), axis=1)
